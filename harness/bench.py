@@ -7,8 +7,10 @@ says which board, where and why. Times are simulated seconds (float) or nanoseco
 from __future__ import annotations
 
 import ctypes
+import heapq
+import itertools
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -73,6 +75,16 @@ class BoardImage:
     aref_mv: int
 
 
+@dataclass(order=True)
+class TimedAction:
+    """Something to do to the bench at a simulated instant (a fault plan's step, ledloc.faults)."""
+
+    t_ns: int
+    order: int  # actions due at the same instant run in the order they were scheduled
+    what: str = field(compare=False)
+    action: Callable[[], None] = field(compare=False)
+
+
 # Benches alive in this process, by id, so a pyserial URL (ledloc://<id>/<board>) can name one.
 _BENCHES: WeakValueDictionary[int, Bench] = WeakValueDictionary()
 
@@ -96,6 +108,8 @@ class Bench:
             self._add(image)
             self._check(self._lib.lle_uart_set_baud(self._handle, self.boards[image.name], self.uart_baud))
         self._pace_origin: tuple[ctypes.c_uint64, int] | None = None
+        self._actions: list[TimedAction] = []
+        self._action_order = itertools.count()
         self.id = id(self)
         _BENCHES[self.id] = self
 
@@ -205,6 +219,33 @@ class Bench:
     def set_batch_cycles(self, cycles: int) -> None:
         self._check(self._lib.lle_bench_set_batch_cycles(self._h, cycles))
 
+    # -- timed actions: every run stops at each one's instant, which then runs ------------------
+    def at(self, t_ns: int, action: Callable[[], None], what: str) -> None:
+        """Run ``action`` when simulated time reaches t_ns (at once, at the next run, if that has passed);
+        ``what`` names it in errors. Every kind of run stops at the instant to let it act."""
+        heapq.heappush(self._actions, TimedAction(max(t_ns, self.now_ns), next(self._action_order), what, action))
+
+    def pending_actions(self) -> list[str]:
+        """What is still scheduled, soonest first: "<t_ns> <what>"."""
+        return [f"{a.t_ns} {a.what}" for a in sorted(self._actions)]
+
+    def _act_due(self) -> None:
+        while self._actions and self._actions[0].t_ns <= self.now_ns:
+            due = heapq.heappop(self._actions)
+            try:
+                due.action()
+            except BenchError as exc:
+                raise BenchError(f"timed action '{due.what}' at {due.t_ns} ns failed: {exc}") from exc
+
+    def _segments(self, t_ns: int) -> Callable[[], int | None]:
+        """The end of the next run segment towards t_ns: the sooner of t_ns and the next action."""
+        def next_end() -> int | None:
+            self._act_due()
+            if self.now_ns >= t_ns:
+                return None
+            return min(t_ns, self._actions[0].t_ns) if self._actions else t_ns
+        return next_end
+
     def _around_run(self, run: Callable[[], int]) -> int:
         """Every run: queued injections go in first, and air observers hear of new packets after."""
         air = self.__dict__.get("air")
@@ -217,7 +258,9 @@ class Bench:
                 air.after_run()
 
     def run_until_ns(self, t_ns: int) -> None:
-        self._around_run(lambda: self._lib.lle_bench_run_until(self._h, t_ns))
+        next_end = self._segments(t_ns)
+        while (end := next_end()) is not None:
+            self._around_run(lambda: self._lib.lle_bench_run_until(self._h, end))
 
     def run_for(self, seconds: float) -> None:
         """Run every board for this much simulated time."""
@@ -276,9 +319,10 @@ class Bench:
     def run_until_uart(self, board: str, min_bytes: int, timeout: float) -> bool:
         """Run until the board has sent at least min_bytes for the host, or timeout (simulated s) passes.
         Returns whether the bytes are there."""
-        deadline = self.now_ns + to_ns(timeout)
+        next_end = self._segments(self.now_ns + to_ns(timeout))
         index = self.index(board)
-        self._around_run(lambda: self._lib.lle_bench_run_until_uart(self._h, deadline, index, min_bytes))
+        while self.uart_available(board) < min_bytes and (end := next_end()) is not None:
+            self._around_run(lambda: self._lib.lle_bench_run_until_uart(self._h, end, index, min_bytes))
         return self.uart_available(board) >= min_bytes
 
     def open_pty(self, board: str) -> str:
@@ -301,8 +345,10 @@ class Bench:
         if self._pace_origin is None:
             self._pace_origin = (ctypes.c_uint64(0), self.now_ns)
         wall, sim = self._pace_origin
-        duration = to_ns(seconds)
-        self._around_run(lambda: self._lib.lle_bench_run_paced(self._h, duration, ctypes.byref(wall), sim))
+        next_end = self._segments(self.now_ns + to_ns(seconds))
+        while (end := next_end()) is not None:
+            duration = end - self.now_ns
+            self._around_run(lambda: self._lib.lle_bench_run_paced(self._h, duration, ctypes.byref(wall), sim))
 
     def close_pty(self, board: str) -> None:
         self._lib.lle_uart_close_pty(self._h, self.index(board))

@@ -19,6 +19,7 @@ DEFAULT_STRATEGY = "gray"
 DEFAULT_ESTIMATOR = "rigid-fit"
 PAPER_ESTIMATOR = "circle3"  # the paper's own pipeline: LOC paper without an estimator
 
+CHECK_FRAMES = 2  # firmware/scanner/check.h: after every search, the whole floor lit, then dark
 US_PER_S = 1e6
 MS_PER_S = 1e3
 OK = "ok"
@@ -43,7 +44,7 @@ def worst_case_frames(strategy: str, rows: int, cols: int) -> int:
 def answer_budget_s(board: Board, strategy: str, frame_hold_s: float) -> float:
     """The longest a LOC may take on this board: every frame held, one refresh to show it, and its
     sample exchange at the radio's full retry budget; plus the host reply budget for the rest."""
-    frames = worst_case_frames(strategy, board.matrix.rows, board.matrix.cols)
+    frames = worst_case_frames(strategy, board.matrix.rows, board.matrix.cols) + CHECK_FRAMES
     refresh_s = 1 / board.matrix.refresh_hz
     exchange_s = board.radio.request_attempts * board.radio.reply_timeout_ms / MS_PER_S
     return frames * (frame_hold_s + refresh_s + exchange_s) + board.timing.host_reply_budget_ms / MS_PER_S
@@ -77,6 +78,17 @@ class Sensor:
 
 
 @dataclass(frozen=True)
+class Finding:
+    """What the check frames revealed about one LDR (an ``FLT`` line, firmware/scanner/check.h):
+    ``blind`` (over the floor, it did not see the floor lit), ``stuck`` (it reads the same lit and
+    dark), ``stray-light`` (it saw light with the floor dark: an LED that stays on)."""
+
+    index: int
+    kind: str
+    point: tuple[float, float] | None  # where the fix puts the LDR (pitches), when there is a fix
+
+
+@dataclass(frozen=True)
 class Fix:
     """A whole LOC reply."""
 
@@ -97,6 +109,9 @@ class Fix:
     radio_us: int | None = None
     used: int = 0
     point_rule: str | None = None
+    checks: tuple[int, int] | None = None  # the LDRs' bits in the check frames: floor lit, floor dark
+    faults: int = 0  # bit k: the check frames found LDR k untrustworthy (its point was not used)
+    findings: tuple[Finding, ...] = ()
     terminal: str = ""
 
     @property
@@ -124,16 +139,24 @@ def _sensor(line: str) -> Sensor:
     return Sensor(int(f["i"]), f["st"], led, int(f.get("n", 0)), point)  # type: ignore[arg-type]
 
 
+def _finding(line: str) -> Finding:
+    f = _fields(line)
+    point = (float(f["x"]), float(f["y"])) if "x" in f else None
+    return Finding(int(f["i"]), f["kind"], point)
+
+
 def parse_fix(reply: Reply, strategy: str, estimator: str) -> Fix:
     """The Fix of a LOC reply; ProtocolError if a line is not what locate.h promises."""
     try:
         frames = tuple(Frame(int(f["n"]), int(f["bits"], 16), _pattern(f["leds"]))
                        for f in (_fields(line) for line in reply.lines if line.startswith("FRM ")))
         sensors = tuple(_sensor(line) for line in reply.lines if line.startswith("SNS "))
+        findings = tuple(_finding(line) for line in reply.lines if line.startswith("FLT "))
     except (KeyError, ValueError) as exc:
         raise ProtocolError(f"malformed LOC line ({exc}): {reply.lines}") from None
     if not reply.ok:
-        return Fix(strategy, estimator, reply.error_reason or "", sensors, frames, terminal=reply.terminal)
+        return Fix(strategy, estimator, reply.error_reason or "", sensors, frames, findings=findings,
+                   terminal=reply.terminal)
     f = reply.fields
     try:
         return Fix(
@@ -142,7 +165,9 @@ def parse_fix(reply: Reply, strategy: str, estimator: str) -> Fix:
             heading_deg=None if f["th"] == "-" else float(f["th"]),
             residual=float(f["res"]), frame_count=int(f["frames"]), retries=int(f["retries"]),
             scan_us=int(f["t_us"]), hold_us=int(f["hold_us"]), show_us=int(f["show_us"]),
-            radio_us=int(f["radio_us"]), used=int(f["used"], 16), point_rule=f["pt"], terminal=reply.terminal)
+            radio_us=int(f["radio_us"]), used=int(f["used"], 16), point_rule=f["pt"],
+            checks=tuple(int(v, 16) for v in f["checks"].split(",", 1)),  # type: ignore[arg-type]
+            faults=int(f["faults"], 16), findings=findings, terminal=reply.terminal)
     except (KeyError, ValueError) as exc:
         raise ProtocolError(f"malformed OK LOC line ({exc}): {reply.terminal}") from None
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ledloc.board import Board
-from ledloc.locate import Fix
+from ledloc.locate import CHECK_FRAMES, Fix
 from ledloc.poses import Environment
 from ledloc.reference import estimators as ref_est
 from ledloc.reference.geometry import Grid, Pose, Robot, heading_error_deg
@@ -153,13 +153,35 @@ def check_timing(ref: Reference, fix: Fix, sim_elapsed_s: float) -> None:
     hold_us = ref.design.frame_hold_s() * 1e6
     assert fix.hold_us == round(hold_us), f"device hold {fix.hold_us} us, the LDR model says {hold_us:.0f} us"
     refresh_us = 1e6 / ref.board.matrix.refresh_hz
-    frames = fix.frame_count
+    frames = fix.frame_count + CHECK_FRAMES
     longest_us = frames * (hold_us + REFRESH_ALLOWANCE * refresh_us)
     assert frames * hold_us <= fix.show_us <= longest_us, fix.terminal
     overhead_us = fix.scan_us - fix.show_us - fix.radio_us
     # the rest is the search's and the estimate's arithmetic: a few ms per fix, never negative
     assert 0 <= overhead_us <= frames * refresh_us + ref.board.timing.host_reply_budget_ms * 1e3, fix.terminal
     assert fix.scan_us <= sim_elapsed_s * 1e6, "the device cannot have scanned longer than the command took"
+
+
+def check_check_frames(ref: Reference, pose: Pose, fix: Fix) -> None:
+    """On a sound floor the check frames (firmware/scanner/check.h) agree with the optics outside the
+    decision band — the whole floor lit, then dark — and find nothing wrong but, at most, LDRs blind
+    to the lit floor where the optics say they may be (an LDR mounted lower than the board file says
+    can be blind over the floor: the check says so, and the fix does not use it)."""
+    assert fix.checks is not None, "an OK LOC reports its check frames"
+    patterns = (np.ones(ref.grid.size, dtype=bool), np.zeros(ref.grid.size, dtype=bool))
+    decided = []
+    for name, lit, bits in zip(("floor lit", "floor dark"), patterns, fix.checks, strict=True):
+        want = ref.model.decisions(pose.x, pose.y, pose.heading_deg, lit)
+        decided.append(want)
+        for k, w in enumerate(want):
+            if w >= 0:
+                assert bool(bits >> k & 1) == bool(w), (
+                    f"check frame '{name}': LDR {k} reported {bits >> k & 1}, the optics say {w}")
+    for finding in fix.findings:
+        assert finding.kind == "blind" and decided[0][finding.index] != 1, (
+            f"a sound floor reported {finding} (LDR {finding.index} sees the lit floor: "
+            f"{decided[0][finding.index]})")
+    assert fix.faults == sum(1 << f.index for f in fix.findings), (fix.faults, fix.findings)
 
 
 def check_whole_fix(ref: Reference, pose: Pose, fix: Fix, elapsed_s: float) -> None:
@@ -171,6 +193,7 @@ def check_whole_fix(ref: Reference, pose: Pose, fix: Fix, elapsed_s: float) -> N
     check_detections_vs_visibility(ref, pose, fix)
     if fix.ok:
         check_timing(ref, fix, elapsed_s)
+        check_check_frames(ref, pose, fix)
         check_estimate(ref, pose, fix)
 
 

@@ -274,6 +274,20 @@ est_status_t est_two_points_radius(const est_input_t *in, const est_ring_t *ring
 
 /* ---------------------------------------------------------------- rigid fit of the ring */
 
+/* LDR k of the ring in the robot frame (alpha: the angle between neighbours, degrees). */
+static geo_vec_t ring_point(const est_ring_t *ring, uint8_t k, float alpha)
+{
+    float rad = (ring->sensor0_deg + (float)k * alpha) * GEO_RAD_PER_DEG;
+    return geo_vec(ring->radius * cosf(rad), ring->radius * sinf(rad));
+}
+
+geo_vec_t est_sensor_position(const est_ring_t *ring, const est_result_t *fix, uint8_t k)
+{
+    geo_vec_t q = ring_point(ring, k, ring_alpha_deg(ring));
+    float rad = fix->heading_deg * GEO_RAD_PER_DEG;
+    return geo_add(geo_vec(fix->x, fix->y), geo_rotate_cs(q, cosf(rad), sinf(rad)));
+}
+
 est_status_t est_rigid_fit(const est_input_t *in, const est_ring_t *ring, est_result_t *out)
 {
     uint8_t idx[EST_MAX_SENSORS], n;
@@ -289,8 +303,7 @@ est_status_t est_rigid_fit(const est_input_t *in, const est_ring_t *ring, est_re
     float alpha = ring_alpha_deg(ring);
     geo_vec_t qbar = geo_vec(0.0f, 0.0f), pbar = geo_vec(0.0f, 0.0f);
     for (uint8_t i = 0; i < n; i++) {
-        float rad = (ring->sensor0_deg + (float)idx[i] * alpha) * GEO_RAD_PER_DEG;
-        q[i] = geo_vec(ring->radius * cosf(rad), ring->radius * sinf(rad));
+        q[i] = ring_point(ring, idx[i], alpha);
         qbar = geo_add(qbar, q[i]);
         pbar = geo_add(pbar, in->p[idx[i]]);
     }

@@ -119,6 +119,8 @@ uint8_t est_input_from_search(est_input_t *in, const search_result_t *res, est_p
 est_status_t est_circle3(const est_input_t *in, est_result_t *out);
 est_status_t est_two_points_radius(const est_input_t *in, const est_ring_t *ring, est_result_t *out);
 est_status_t est_rigid_fit(const est_input_t *in, const est_ring_t *ring, est_result_t *out);
+/* Where a fix with a heading puts LDR k of the ring on the floor (pitches). */
+geo_vec_t est_sensor_position(const est_ring_t *ring, const est_result_t *fix, uint8_t k);
 
 /* A short reason for a status, in flash on the AVR (progmem.h): "ok", "too-few-sensors",
  * "collinear", "too-far-apart", "coincident", "ambiguous", "degenerate", "bad-ring", "bad-input". */

@@ -1,6 +1,7 @@
 /* Host command LOC; see locate.h. */
 #include "locate.h"
 
+#include "check.h"
 #include "display.h"
 #include "estimate.h"
 #include "frame.h"
@@ -159,47 +160,77 @@ static void blank_floor(void)
     display_sync();
 }
 
-/* Run the search to its end; false after sending ERR RADIO (the floor blanked). */
-static bool scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost_t *cost)
+/* Show a pattern, hold it for the LDRs to settle, and sample the robot; false after sending
+ * ERR RADIO (the floor blanked). *frame gets the frame's number; line (or NULL) goes out while the
+ * frame is held (the previous frame's trace). */
+static bool show_and_sample(const frame_t *pattern, radio_stopwatch_t *sw, locate_cost_t *cost,
+                            radio_reply_t *reply, uint16_t *frame, void (*during_hold)(void))
 {
-    frame_t pattern, traced;
-    uint16_t traced_frame = 0;
-    uint8_t traced_bits = 0;
-    bool trace_pending = false;
+    uint32_t shown_at = radio_stopwatch_us(sw);
+    display_show(pattern);
+    display_sync();
+    *frame = radio_cmd_frame_shown();
+    uint32_t held_from = radio_stopwatch_us(sw);
+    if (during_hold)
+        during_hold();
+    radio_stopwatch_wait_until(sw, held_from + FRAME_HOLD_US);
+    cost->show_us += radio_stopwatch_us(sw) - shown_at;
+
+    radio_outcome_t outcome = radio_sample(*frame, reply);
+    cost->radio_us += reply->t_us;
+    cost->retries = (uint16_t)(cost->retries + reply->retries);
+    if (outcome != RADIO_DONE) {
+        blank_floor();
+        hostproto_error_P(PSTR("RADIO"), outcome == RADIO_DEAD ? PSTR("dead") : PSTR("no-reply"));
+        return false;
+    }
+    return true;
+}
+
+/* The traced frame whose FRM line is still to be sent (sent while the next frame is held). */
+static struct {
+    frame_t pattern;
+    uint16_t frame;
+    uint8_t bits;
+    bool pending;
+} traced;
+
+static void put_traced(void)
+{
+    if (traced.pending)
+        put_frame_line(traced.frame, traced.bits, &traced.pattern);
+    traced.pending = false;
+}
+
+/* Run the search to its end, then the check frames (check.h); false after sending ERR RADIO. */
+static bool scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost_t *cost,
+                 check_readings_t *checks)
+{
+    frame_t pattern;
+    radio_reply_t reply;
+    uint16_t frame;
+    traced.pending = false;
 
     search_begin(&search, (search_strategy_t)req->strategy);
     while (search_next_frame(&search, &pattern)) {
-        uint32_t shown_at = radio_stopwatch_us(sw);
-        display_show(&pattern);
-        display_sync();
-        uint16_t frame = radio_cmd_frame_shown();
-        uint32_t held_from = radio_stopwatch_us(sw);
-        if (trace_pending) /* the previous frame's line goes out while this one is held */
-            put_frame_line(traced_frame, traced_bits, &traced);
-        trace_pending = false;
-        radio_stopwatch_wait_until(sw, held_from + FRAME_HOLD_US);
-        cost->show_us += radio_stopwatch_us(sw) - shown_at;
-
-        radio_reply_t reply;
-        radio_outcome_t outcome = radio_sample(frame, &reply);
-        cost->radio_us += reply.t_us;
-        cost->retries = (uint16_t)(cost->retries + reply.retries);
-        if (outcome != RADIO_DONE) {
-            blank_floor();
-            hostproto_error_P(PSTR("RADIO"), outcome == RADIO_DEAD ? PSTR("dead") : PSTR("no-reply"));
+        if (!show_and_sample(&pattern, sw, cost, &reply, &frame, put_traced))
             return false;
-        }
         search_feed(&search, reply.lit_bits, reply.raw);
         if (req->trace) {
-            traced = pattern;
-            traced_frame = frame;
-            traced_bits = reply.lit_bits;
-            trace_pending = true;
+            traced.pattern = pattern;
+            traced.frame = frame;
+            traced.bits = reply.lit_bits;
+            traced.pending = true;
         }
     }
+    for (uint8_t c = 0; c < CHECK_FRAMES; c++) {
+        check_pattern((check_frame_t)c, &pattern);
+        if (!show_and_sample(&pattern, sw, cost, &reply, &frame, put_traced))
+            return false;
+        checks->lit[c] = reply.lit_bits;
+        memcpy(checks->raw[c], reply.raw, sizeof checks->raw[c]);
+    }
     blank_floor();
-    if (trace_pending)
-        put_frame_line(traced_frame, traced_bits, &traced);
     return true;
 }
 
@@ -230,6 +261,37 @@ static void put_sensors(const search_result_t *res, const est_input_t *in)
     }
 }
 
+static const char finding_blind[] PROGMEM = "blind";
+static const char finding_stuck[] PROGMEM = "stuck";
+static const char finding_stray[] PROGMEM = "stray-light";
+
+/* One FLT line per finding about an LDR: what, and where the fix puts it (when there is one). */
+static void put_findings(const check_findings_t *f, const est_result_t *fix, const est_ring_t *ring)
+{
+    for (uint8_t k = 0; k < SEARCH_SENSORS; k++) {
+        uint8_t bit = (uint8_t)(1u << k);
+        const char *kind = (f->blind & bit)   ? finding_blind
+                           : (f->stuck & bit) ? finding_stuck
+                           : (f->stray & bit) ? finding_stray
+                                              : NULL;
+        if (!kind)
+            continue;
+        hostproto_begin();
+        hostproto_put_lit("FLT i=");
+        hostproto_put_u32(k);
+        hostproto_put_lit(" kind=");
+        hostproto_put_str_P(kind);
+        if (fix) {
+            geo_vec_t p = est_sensor_position(ring, fix, k);
+            hostproto_put_lit(" x=");
+            put_fixed(p.x, LOCATE_MILLI);
+            hostproto_put_lit(" y=");
+            put_fixed(p.y, LOCATE_MILLI);
+        }
+        hostproto_end();
+    }
+}
+
 static est_status_t estimate(uint8_t estimator, const est_input_t *in, est_result_t *out)
 {
     est_ring_t ring = est_ring_board();
@@ -251,19 +313,42 @@ void locate_cmd(hostproto_args_t *args)
 
     locate_cost_t cost = { 0, 0, 0 };
     radio_stopwatch_t sw;
+    check_readings_t checks;
     radio_stopwatch_start(&sw);
-    if (!scan(&req, &sw, &cost))
+    if (!scan(&req, &sw, &cost, &checks))
         return;
 
     const search_result_t *res = search_result(&search);
     est_point_rule_t rule = req.strategy == SEARCH_PAPER ? EST_POINT_LED : EST_POINT_CENTROID;
     est_input_t in;
     est_result_t fix;
+    check_findings_t findings;
+    est_ring_t ring = est_ring_board();
     est_input_from_search(&in, res, rule);
+    /* Stuck and stray-lit LDRs are known before the fix: their points are not used. An LDR blind to
+     * the lit floor needs the fix to be judged; if the fix used it, fit again without it. */
+    check_judge(&checks, NULL, &ring, &findings);
+    in.valid &= (uint8_t)~check_suspect_sensors(&findings);
     est_status_t status = estimate(req.estimator, &in, &fix);
+    if (status == EST_OK && fix.has_heading) {
+        check_judge(&checks, &fix, &ring, &findings);
+        if (fix.used & findings.blind) {
+            in.valid &= (uint8_t)~findings.blind;
+            status = estimate(req.estimator, &in, &fix);
+        }
+    }
     uint32_t t_us = radio_stopwatch_us(&sw);
 
     put_sensors(res, &in);
+    put_findings(&findings, status == EST_OK && fix.has_heading ? &fix : NULL, &ring);
+    if (findings.ambient) {
+        hostproto_error_P(PSTR("AMBIENT"), PSTR("changed-since-calibration"));
+        return;
+    }
+    if (findings.stray) {
+        hostproto_error_P(PSTR("FAULT"), PSTR("stray-light"));
+        return;
+    }
     if (res->status != SEARCH_DONE) {
         hostproto_error_P(PSTR("NOFIX"), res->status == SEARCH_CAPPED ? PSTR("search-capped") : PSTR("search-error"));
         return;
@@ -288,6 +373,12 @@ void locate_cmd(hostproto_args_t *args)
     put_fixed(fix.residual, LOCATE_MILLI);
     hostproto_put_lit(" frames=");
     hostproto_put_u32(res->frames);
+    hostproto_put_lit(" checks=");
+    hostproto_put_hex8(checks.lit[CHECK_FULL]);
+    hostproto_put_char(',');
+    hostproto_put_hex8(checks.lit[CHECK_DARK]);
+    hostproto_put_lit(" faults=");
+    hostproto_put_hex8(check_suspect_sensors(&findings));
     hostproto_put_lit(" retries=");
     hostproto_put_u32(cost.retries);
     hostproto_put_lit(" t_us=");

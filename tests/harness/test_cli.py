@@ -21,6 +21,7 @@ from matplotlib.colors import to_hex
 from ledloc.board import Board
 from ledloc.canbus import ACK_BIT
 from ledloc.floorplot import ESTIMATE_COLOUR, TRUE_COLOUR
+from ledloc.locate import CHECK_FRAMES
 from ledloc.oracle import Reference, accuracy_bound
 from ledloc.paths import REPO_ROOT
 from ledloc.vcd import read_vcd
@@ -236,7 +237,8 @@ def test_trace_writes_a_vcd_and_a_radio_log_of_the_fix(board: Board, tmp_path: P
 
     packets = list(can.LogReader(str(log)))
     acks = [p for p in packets if p.arbitration_id >> ACK_BIT & 1]
-    assert retries == 0 and len(packets) == 4 * frames and len(acks) == 2 * frames
+    exchanges = frames + CHECK_FRAMES  # the search's frames, then the check frames, each sampled once
+    assert retries == 0 and len(packets) == 4 * exchanges and len(acks) == 2 * exchanges
 
 
 # ------------------------------------------------------------------------------------ bench
