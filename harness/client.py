@@ -13,6 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from .serial_port import port_errors
+
 TERMINAL_VERBS = ("OK", "ERR")
 CHECKSUM_SEP = "*"
 LINE_END = b"\n"
@@ -137,8 +139,9 @@ class ScannerClient:
         comes on top, so a long command is not cut short by physics."""
         limit = self.reply_timeout if timeout is None else timeout
         line = frame(text) if checksummed else (text + "\n").encode()
-        self.port.reset_input_buffer()  # nothing stale from an earlier, timed-out reply
-        self.port.write(line)
+        with port_errors(self.port):
+            self.port.reset_input_buffer()  # nothing stale from an earlier, timed-out reply
+            self.port.write(line)
         return self.read_reply(text, limit, wire=self.wire_time(len(line)))
 
     def wire_time(self, nbytes: int) -> float:
@@ -154,8 +157,9 @@ class ScannerClient:
             remaining = deadline - self._clock()
             raw = b""
             if remaining > 0:
-                self.port.timeout = remaining
-                raw = self.port.read_until(LINE_END)
+                with port_errors(self.port):
+                    self.port.timeout = remaining
+                    raw = self.port.read_until(LINE_END)
             if not raw.endswith(LINE_END):
                 on_wire = f" (+{wire * 1e3:.3g} ms on the wire)" if wire else ""
                 raise ReplyTimeout(
