@@ -2,7 +2,9 @@
  * pty_bridge.c — a board's UART on a pseudo-terminal of our own (simavr's uart_pty is not installed
  * by Debian and its stop function hangs). The master side is non-blocking and pumped from the run
  * loop; the bench keeps a slave descriptor open itself so the master never reads EIO while no
- * client is attached, and sets the line raw so bytes pass unchanged.
+ * client is attached, and sets the line raw so bytes pass unchanged. Both descriptors are
+ * close-on-exec: a program the host process starts must not hold the master, or closing the pty
+ * (or the emulator dying) would not hang its client up (the client would wait, not fail).
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -28,7 +30,7 @@ int lle_uart_open_pty(lle_bench_t *bench, int index, char *path_out, size_t path
 	lle_uart_bridge_t *u = &board->uart;
 	if (u->pty_master >= 0)
 		return lle_fail(bench, LLE_ERR_ARG, "board '%s' already has a pty at %s", board->name, u->pty_path);
-	int master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
+	int master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
 	if (master < 0 || grantpt(master) != 0 || unlockpt(master) != 0) {
 		int err = errno;
 		if (master >= 0)
@@ -36,7 +38,7 @@ int lle_uart_open_pty(lle_bench_t *bench, int index, char *path_out, size_t path
 		return lle_fail(bench, LLE_ERR_SYS, "cannot create a pseudo-terminal: %s", strerror(err));
 	}
 	snprintf(u->pty_path, sizeof(u->pty_path), "%s", ptsname(master));
-	int slave = open(u->pty_path, O_RDWR | O_NOCTTY);
+	int slave = open(u->pty_path, O_RDWR | O_NOCTTY | O_CLOEXEC);
 	struct termios tio;
 	if (slave < 0 || tcgetattr(slave, &tio) != 0) {
 		int err = errno;

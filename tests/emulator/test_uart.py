@@ -13,6 +13,8 @@ import pytest
 import serial
 
 from ledloc.client import checksum, frame, unframe
+from ledloc.rig import make_bench
+from ledloc.serial_port import PortGone, open_real_port
 
 pytestmark = pytest.mark.emulator_only
 
@@ -128,3 +130,66 @@ def test_emulate_takes_the_pose_from_its_control_channel(board):
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=30)
     assert proc.returncode == 0
+
+
+def pty_exchange(bench, port, command: str) -> bytes:
+    """One command through the pty, the bench run in small simulated steps until the reply line is in
+    (bounded; see test_pty_carries_the_protocol_both_ways)."""
+    port.write(frame(command))
+    reply = b""
+    for _ in range(PTY_STEPS):
+        bench.run_for(PTY_STEP_S)
+        reply += port.read(port.in_waiting)
+        if reply.endswith(b"\n"):
+            break
+    return reply
+
+
+def test_a_client_that_closes_its_end_leaves_the_pty_to_the_next(bench, board):
+    """The client hangs up mid-reply: the bench goes on (it holds a slave of its own, so the master
+    never reads EIO), and the next client gets its own reply, not the first one's leftovers."""
+    path = bench.open_pty("scanner")
+    try:
+        with open_real_port(path, board.scanner.uart_baud) as first:
+            first.write(frame("ID"))
+            bench.run_for(0.001)  # the command taken, its reply on the way
+        bench.run_for(0.05)
+        with open_real_port(path, board.scanner.uart_baud) as second:
+            second.timeout = 0
+            replies = pty_exchange(bench, second, "ID").splitlines(keepends=True)
+        assert len(replies) == 1 and unframe(replies[0]).startswith("OK ID "), replies
+    finally:
+        bench.close_pty("scanner")
+
+
+@pytest.mark.parametrize("end", ["close_pty", "close"])
+def test_a_client_sees_the_bench_closing_its_pty_as_port_gone(board, firmware, end):
+    """Closing the pty (or the whole bench) while a client holds it: the client's next read fails at
+    once with PortGone naming the pty, and the pty is gone."""
+    bench = make_bench(board, firmware)
+    with bench:
+        path = bench.open_pty("scanner")
+        with open_real_port(path, board.scanner.uart_baud) as port:
+            port.timeout = 0
+            assert unframe(pty_exchange(bench, port, "ID")).startswith("OK ID ")
+            port.timeout = 30
+            bench.close_pty("scanner") if end == "close_pty" else bench.close()
+            with pytest.raises(PortGone, match=f"serial port {path} went away"):
+                port.read_until(b"\n")
+        assert not os.path.exists(path)
+
+
+def test_a_child_process_does_not_keep_the_pty_alive(bench, board):
+    """The pty's descriptors are close-on-exec: a program the test process starts (inheriting every
+    descriptor it may) does not hold the master, so closing the pty still hangs the client up."""
+    path = bench.open_pty("scanner")
+    child = subprocess.Popen(["sleep", "30"], close_fds=False)
+    try:
+        with open_real_port(path, board.scanner.uart_baud) as port:
+            bench.close_pty("scanner")
+            assert not os.path.exists(path)
+            with pytest.raises(PortGone):
+                port.read(1)
+    finally:
+        child.kill()
+        child.wait(timeout=10)
