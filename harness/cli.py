@@ -23,7 +23,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import select
 import signal
+import stat
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -39,6 +42,9 @@ from .serial_port import PortUnavailable, open_real_port
 
 NOT_LOCALIZED = 2    # localize: the fix ran, the robot was not localized
 SERVE_STEP_S = 0.05  # a paced run returns to Python this often, so Ctrl-C is handled promptly
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # Ctrl-C, kill, its terminal closing
+STDIN_FD = 0
+CONTROL_CHUNK = 4096  # bytes of stdin read at a time
 
 
 class CliError(RuntimeError):
@@ -178,8 +184,6 @@ def _numbers(text: str, kind: type, option: str) -> tuple:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    import os
-
     from .study import Plan, plot, run_study, summary, write_csv
 
     engines = ("reference", "device") if args.engine == "both" else (args.engine,)
@@ -214,8 +218,6 @@ def cmd_check_board(args: argparse.Namespace) -> int:
 
 
 def cmd_compare_boards(args: argparse.Namespace) -> int:
-    import os
-
     from .compare import IncomparableBoards, compare, report
 
     if args.poses < 2:
@@ -245,7 +247,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 CONTROL_HELP = ("commands on stdin, one per line: pose X,Y,HEADING | ambient LUX | height MM | noise MV "
-                "(each answered 'ok ...' or 'error ...' on stdout)")
+                "(each answered 'ok ...' or 'error ...' on stdout); when stdin is a pipe or socket, its "
+                "end stops the emulator")
 
 
 def control(bench: Bench, line: str) -> str:
@@ -267,19 +270,50 @@ def control(bench: Bench, line: str) -> str:
     return f"error unknown command {line.strip()!r}; {CONTROL_HELP}"
 
 
-def cmd_emulate(args: argparse.Namespace) -> int:
-    import select
+class ControlChannel:
+    """emulate's stdin, read without blocking the bench. A pipe or socket is a program driving the
+    emulator: its end means that program is gone, and the emulator stops with it. A file is read to
+    its end. A terminal (left to the shell's job control) or /dev/null is no channel."""
 
+    def __init__(self, fd: int):
+        try:
+            mode = os.fstat(fd).st_mode
+        except OSError:  # stdin closed
+            mode = 0
+        self.stops_at_end = stat.S_ISFIFO(mode) or stat.S_ISSOCK(mode)
+        self._fd = fd if self.stops_at_end or stat.S_ISREG(mode) else None
+        self._partial = b""
+        self._ended = False
+
+    @property
+    def closed(self) -> bool:
+        """The program driving the emulator has gone."""
+        return self._ended and self.stops_at_end
+
+    def lines(self) -> list[str]:
+        """The lines that have arrived whole (at the end, the unterminated rest too)."""
+        while self._fd is not None and not self._ended and select.select([self._fd], [], [], 0)[0]:
+            chunk = os.read(self._fd, CONTROL_CHUNK)
+            self._ended = not chunk
+            self._partial += chunk
+        *whole, self._partial = self._partial.split(b"\n")
+        if self._ended and self._partial:
+            whole.append(self._partial)
+            self._partial = b""
+        return [line.decode(errors="replace") for line in whole]
+
+
+def cmd_emulate(args: argparse.Namespace) -> int:
     board = load_board(args.board)
-    stop = False
+    stopped_by: str | None = None
 
     def on_signal(signum: int, frame: object) -> None:
-        nonlocal stop
-        stop = True
+        nonlocal stopped_by
+        stopped_by = signal.Signals(signum).name
 
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    stdin_open = not sys.stdin.closed and not sys.stdin.isatty()
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, on_signal)
+    channel = ControlChannel(STDIN_FD)
     with emulated_bench(board, seed=args.seed) as bench:
         path = bench.open_pty("scanner")
         print(f"scanner UART on {path} ({board.scanner.uart_baud} 8N1); Ctrl-C stops", flush=True)
@@ -292,20 +326,20 @@ def cmd_emulate(args: argparse.Namespace) -> int:
             print(f"gdb stub for {target} on 127.0.0.1:{port}: avr-gdb -ex 'target remote :{port}' "
                   f"<its ELF>; the bench waits for it", flush=True)
         try:
-            while not stop and (args.duration is None or bench.now < args.duration):
+            while not stopped_by and (args.duration is None or bench.now < args.duration):
                 if args.fast:
                     bench.run_for(SERVE_STEP_S)
                 else:
                     bench.run_paced(SERVE_STEP_S)
-                while stdin_open and select.select([sys.stdin], [], [], 0)[0]:
-                    line = sys.stdin.readline()
-                    if not line:  # EOF: the control channel is gone, the bench goes on
-                        stdin_open = False
-                    elif line.strip():
+                for line in channel.lines():
+                    if line.strip():
                         print(control(bench, line), flush=True)
+                if channel.closed:
+                    stopped_by = "the end of stdin"
         finally:
             bench.close_pty("scanner")
-        print(f"stopped at t={bench.now:.3f} s simulated", flush=True)
+        print(f"stopped at t={bench.now:.3f} s simulated" + (f" by {stopped_by}" if stopped_by else ""),
+              flush=True)
     return 0
 
 
@@ -397,7 +431,7 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("emulate", help="serve the emulated scanner's UART on a pseudo-terminal",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
                        epilog="The robot's pose and the light, " + CONTROL_HELP.replace(": ", ":\n  ", 1)
-                       .replace(" (each", "\n(each") + ".")
+                       .replace(" (each", "\n(each").replace("; when", ";\nwhen") + ".")
     common(p)
     p.add_argument("--fast", action="store_true", help="run as fast as possible, not paced to the wall clock")
     p.add_argument("--duration", type=float, help="stop after this many simulated seconds")

@@ -78,7 +78,7 @@ def test_pty_carries_the_protocol_both_ways(bench):
 def test_pyserial_talks_to_ledloc_emulate_through_its_pty(board):
     """A separate process serves the pty; pyserial in this one sends ID and reads the reply."""
     proc = subprocess.Popen([sys.executable, "-m", "ledloc.cli", "emulate", "--board", board.revision],
-                            stdout=subprocess.PIPE, text=True)
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, text=True)  # no control
     try:
         ready, _, _ = select.select([proc.stdout], [], [], 60)
         assert ready, "ledloc emulate did not print its pty"
