@@ -8,6 +8,7 @@ import select
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 import serial
@@ -158,6 +159,31 @@ def test_a_client_that_closes_its_end_leaves_the_pty_to_the_next(bench, board):
             second.timeout = 0
             replies = pty_exchange(bench, second, "ID").splitlines(keepends=True)
         assert len(replies) == 1 and unframe(replies[0]).startswith("OK ID "), replies
+    finally:
+        bench.close_pty("scanner")
+
+
+PACED_S = 0.5
+SPIN_IDLE_FRACTION = 0.3  # measured here: a busy loop burns ~0.6 of the idle time, the wait ~0.13
+
+
+def cpu_s(run) -> float:
+    start = time.process_time()
+    run()
+    return time.process_time() - start
+
+
+def test_a_hung_up_client_does_not_make_the_paced_bench_spin(bench, board):
+    """Had the master seen the hang-up (POLLHUP), the paced run's wait for pty input would return at
+    once, every time: a busy loop. The paced run's CPU time, less what simulating as much time costs
+    unpaced, is time spent idle; it must be spent waiting, not polling."""
+    path = bench.open_pty("scanner")
+    try:
+        os.close(os.open(path, os.O_RDWR | os.O_NOCTTY))
+        paced = cpu_s(lambda: bench.run_paced(PACED_S))
+        simulating = cpu_s(lambda: bench.run_for(PACED_S))
+        idle = max(PACED_S - simulating, 0.0)
+        assert paced - simulating < SPIN_IDLE_FRACTION * idle, (paced, simulating)
     finally:
         bench.close_pty("scanner")
 
