@@ -8,7 +8,7 @@ import ctypes
 import math
 import threading
 from collections.abc import Callable
-from ctypes import c_char, c_double, c_int, c_size_t, c_uint8, c_uint16, c_uint64, c_void_p
+from ctypes import c_char, c_char_p, c_double, c_int, c_size_t, c_uint8, c_uint16, c_uint64, c_void_p
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
 MAX_ADDRESS = 5   # emulator/parts/air_packet.h
 MAX_PAYLOAD = 32
-DROPPED, CORRUPTED, DELAYED = 1, 2, 4  # enum lle_air_fate
+DROPPED, CORRUPTED, DELAYED, MUTED, BURST = 1, 2, 4, 8, 16  # enum lle_air_fate
 
 
 class PacketStruct(ctypes.Structure):
@@ -41,6 +41,8 @@ class RecordStruct(ctypes.Structure):
 emu.declare({
     "lle_air_set_faults": (c_int, [c_void_p, c_double, c_double, c_uint64]),
     "lle_air_drop_packets": (c_int, [c_void_p, emu.u64p, c_size_t]),
+    "lle_air_set_bursts": (c_int, [c_void_p, c_double, c_double, c_double]),
+    "lle_air_set_muted": (c_int, [c_void_p, c_char_p, c_int]),
     "lle_air_inject": (c_int, [c_void_p, ctypes.POINTER(PacketStruct)]),
     "lle_air_trace": (c_size_t, [c_void_p, ctypes.POINTER(RecordStruct), c_size_t, c_size_t]),
     "lle_air_record_size": (c_size_t, []),
@@ -139,6 +141,21 @@ class Air:
         and delivered delay_s late."""
         b = self._bench
         b._check(b._lib.lle_air_set_faults(b._h, drop, corrupt, round(delay_s * 1e9)))
+
+    def set_bursts(self, p_enter: float, p_leave: float, loss_in_burst: float) -> None:
+        """Bursty loss (Gilbert-Elliott, seeded by the bench seed): per packet the channel goes
+        good -> bad with p_enter and bad -> good with p_leave; in the bad state a packet is lost with
+        loss_in_burst, on top of set_faults' drop. Lost in the long run: p_enter / (p_enter + p_leave)
+        of the packets times loss_in_burst, in bad runs of 1 / p_leave packets on average. All
+        zeros: off."""
+        b = self._bench
+        b._check(b._lib.lle_air_set_bursts(b._h, p_enter, p_leave, loss_in_burst))
+
+    def mute(self, radio_part: str, muted: bool = True) -> None:
+        """A muted radio (robot absent, out of range, powered off) is neither heard nor hears: its
+        packets are traced DROPPED | MUTED and nothing is delivered to it. muted=False brings it back."""
+        b = self._bench
+        b._check(b._lib.lle_air_set_muted(b._h, radio_part.encode(), int(muted)))
 
     def drop_packets(self, numbers: list[int]) -> None:
         """Drop exactly these packets (numbered from 1 as they go on the air)."""

@@ -343,6 +343,15 @@ class Bench:
         self._check(self._lib.lle_part_add(self._h, self.index(board), kind.encode(), name.encode(),
                                            config.encode()))
 
+    def set_part(self, part: str, **props: object) -> None:
+        """Set runtime properties of a part (faults, physical quantities), effective at its board's
+        present: ``bench.set_part("latch0", stuck=["3:1", (5, 0)])``, ``set_part("matrix", dead_leds=None)``.
+        Each keyword becomes one key=value word (emulator/include/ledloc_emu.h, lle_part_set, lists
+        what each kind takes): a list or tuple is joined with commas, a pair inside it with ':' (a dict
+        gives its items as pairs), None or an empty list is "none" (clears), a float keeps every digit."""
+        words = " ".join(f"{key}={_prop_value(key, value)}" for key, value in props.items())
+        self._check(self._lib.lle_part_set(self._h, part.encode(), words.encode()))
+
     def connect(self, src: str, dst: str) -> None:
         """Wire one IRQ to another on the same board ("scanner.PC0" -> "latch0.CP")."""
         self._check(self._lib.lle_irq_connect(self._h, src.encode(), dst.encode()))
@@ -384,6 +393,29 @@ class Bench:
         buf = ctypes.create_string_buffer(1 << 16)
         n = self._lib.lle_log_read(self._h, buf, len(buf))
         return buf.raw[:n].decode(errors="replace")
+
+
+def _prop_scalar(value: object) -> str:
+    if isinstance(value, bool):  # before int: True is an int
+        return str(int(value))
+    if isinstance(value, float):
+        return repr(value)  # every digit, so the part sees the value exactly
+    return str(value)
+
+
+def _prop_value(key: str, value: object) -> str:
+    """One property value as lle_part_set's word syntax takes it (see Bench.set_part)."""
+    if isinstance(value, dict):
+        value = list(value.items())
+    if isinstance(value, (list, tuple)):
+        items = [":".join(map(_prop_scalar, item)) if isinstance(item, (list, tuple)) else _prop_scalar(item)
+                 for item in value]
+        text = ",".join(items) if items else "none"
+    else:
+        text = "none" if value is None else _prop_scalar(value)
+    if not text or any(c.isspace() for c in text):
+        raise ValueError(f"property {key}={text!r}: a value must be one non-empty word")
+    return text
 
 
 def _split_pin(pin: str) -> tuple[bytes, int]:

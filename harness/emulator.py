@@ -81,6 +81,7 @@ _SIGNATURES: dict[str, tuple[object, list[object]]] = {
     "lle_link_pin": (c_int, [c_void_p, c_int, c_char, c_int, c_int, c_char, c_int, c_uint64]),
     "lle_link_trace": (c_size_t, [c_void_p, u64p, u64p, c_size_t]),
     "lle_part_add": (c_int, [c_void_p, c_int, c_char_p, c_char_p, c_char_p]),
+    "lle_part_set": (c_int, [c_void_p, c_char_p, c_char_p]),
     "lle_part_reports": (c_int64, [c_void_p, c_char_p]),
     "lle_irq_connect": (c_int, [c_void_p, c_char_p, c_char_p]),
     "lle_irq_raise": (c_int, [c_void_p, c_char_p, c_uint32, c_int]),

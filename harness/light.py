@@ -20,6 +20,7 @@ from ctypes import c_char_p, c_double, c_int, c_uint64, c_void_p
 from typing import TYPE_CHECKING
 
 from . import emulator as emu
+from .bench import BenchError
 from .wiring import MATRIX
 
 if TYPE_CHECKING:
@@ -91,6 +92,7 @@ class Light:
         self._ambient_lux = 0.0
         self._height_mm = 0.0
         self._noise_mv = 0.0
+        self._flicker = (0.0, 0.0)
 
     # -- wiring ----------------------------------------------------------------------------------
     def wire(self, board: Board, robot: str = ROBOT, matrix: str = MATRIX, part: str = LDR_PART,
@@ -107,6 +109,7 @@ class Light:
         self._ambient_lux = board.optics.ambient_lux
         self._height_mm = board.robot.sensor_height_mm
         self._noise_mv = 0.0
+        self._flicker = (0.0, 0.0)
 
     @property
     def pitch_mm(self) -> float:
@@ -168,6 +171,37 @@ class Light:
     def noise_mv(self, mv: float) -> None:
         self._check(self._lib.lle_ldr_set_noise(self._h, self.part.encode(), mv))
         self._noise_mv = float(mv)
+
+    @property
+    def flicker_hz(self) -> float:
+        """The ambient light's ripple frequency, Hz (starts 0: steady light). It is the light's
+        frequency: lamps on 50/60 Hz mains flicker at 100/120 Hz. E(t) = ambient (1 + depth
+        sin(2 pi hz t)), t the robot board's time."""
+        return self._flicker[0]
+
+    @flicker_hz.setter
+    def flicker_hz(self, hz: float) -> None:
+        self.flicker(hz, self._flicker[1])
+
+    @property
+    def flicker_depth(self) -> float:
+        """The ambient light's ripple depth, 0..1 (starts 0)."""
+        return self._flicker[1]
+
+    @flicker_depth.setter
+    def flicker_depth(self, depth: float) -> None:
+        self.flicker(self._flicker[0], depth)
+
+    def flicker(self, hz: float, depth: float) -> None:
+        """Make the ambient light flicker at hz (0..10 kHz) with depth 0..1, from the present on
+        (hz 0 or depth 0: steady). A refused value leaves the flicker as it was."""
+        try:
+            self._bench.set_part(self.part, flicker_hz=float(hz), flicker_depth=float(depth))
+        except BenchError:
+            old_hz, old_depth = self._flicker  # the words before the bad one took effect: undo them
+            self._bench.set_part(self.part, flicker_hz=old_hz, flicker_depth=old_depth)
+            raise
+        self._flicker = (float(hz), float(depth))
 
     # -- readings at the robot board's present ---------------------------------------------------
     def illuminance(self, k: int) -> float:

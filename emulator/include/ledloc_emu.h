@@ -119,6 +119,18 @@ size_t lle_link_trace(const lle_bench_t *bench, uint64_t *sent_ns, uint64_t *del
 /* An IRQ is named "<board>.P<port><bit>" (a board pin, e.g. "scanner.PC0") or "<part>.<IRQ>"
  * (e.g. "latch0.CP"). config: "key=value" words for the part kind (NULL for none). */
 int lle_part_add(lle_bench_t *bench, int board, const char *kind, const char *name, const char *config);
+/* Runtime properties of a part (faults, physical quantities): "key=value" words separated by spaces,
+ * values that are lists separated by commas, `none` to clear a list. Effective at the part's board's
+ * present. Words take effect in order; the first bad one (unknown key, bad value) is refused with
+ * LLE_ERR_ARG, a reason naming the part, the key and what it allows, and stops the rest. Properties:
+ *   hc574   stuck=<bit>:<0|1>[,...]|none   output Q<bit> stuck LOW/HIGH (driven whatever D, CP, OE do)
+ *   matrix  dead_leds=<led>[,...]|none     open LEDs (index row*cols+col): never conduct
+ *           dead_sinks=<net>[,...]|none    dead column transistors: no LED on that sink net conducts
+ *   ldr     dead=<k>[,...]|none            LDR k open-circuit: only the fixed resistor in its divider
+ *           stuck=<k>:<ohm>[,...]|none     LDR k's resistance fixed (shorted or cracked cell)
+ *           flicker_hz=<f> flicker_depth=<d> ambient light E(t) = ambient (1 + d sin(2 pi f t))
+ * (emulator/parts/<kind>.c says what each does in full.) */
+int lle_part_set(lle_bench_t *bench, const char *part, const char *words);
 /* Violations and unmodelled use the part has logged. */
 int64_t lle_part_reports(const lle_bench_t *bench, const char *name);
 /* Wire src to dst (simavr's avr_connect_irq): both on one board. */
@@ -143,6 +155,8 @@ enum lle_air_fate {
 	LLE_AIR_DROPPED = 1,   /* the fault plan kept it from every receiver */
 	LLE_AIR_CORRUPTED = 2, /* delivered with a bad CRC */
 	LLE_AIR_DELAYED = 4,   /* delivered late by the plan's delay */
+	LLE_AIR_MUTED = 8,     /* with DROPPED: the sender, or every other radio, is muted */
+	LLE_AIR_BURST = 16,    /* with DROPPED: lost in a bad state of the burst model */
 };
 
 /* One packet that went on the air. */
@@ -158,6 +172,13 @@ typedef struct lle_air_record {
  * probabilities and delivered delay_ns late. Explicit packet numbers can be dropped as well. */
 int lle_air_set_faults(lle_bench_t *bench, double drop_probability, double corrupt_probability, uint64_t delay_ns);
 int lle_air_drop_packets(lle_bench_t *bench, const uint64_t *numbers, size_t count);
+/* Bursty loss (Gilbert-Elliott), drawn from the air's seeded stream: before each packet the channel
+ * goes good -> bad with p_enter and bad -> good with p_leave; a packet sent in the bad state is lost
+ * with loss_in_burst, on top of drop_probability. All zeros: off (the channel is good). */
+int lle_air_set_bursts(lle_bench_t *bench, double p_enter, double p_leave, double loss_in_burst);
+/* A muted radio (robot absent, out of range, off) is neither heard nor hears: its packets are traced
+ * DROPPED | MUTED and nothing reaches it while muted. muted = 0 un-mutes. */
+int lle_air_set_muted(lle_bench_t *bench, const char *radio_part, int muted);
 /* Put a packet on the air from outside (python-can's send()), now. */
 int lle_air_inject(lle_bench_t *bench, const lle_air_packet_t *packet);
 /* Copy trace records first.. into out (at most max); returns how many. */

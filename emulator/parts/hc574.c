@@ -29,11 +29,18 @@
  * avr_raise_irq until avr_raise_irq_float(..., 0)) is an undriven CMOS input: it reads as its last
  * level and "floating input" is logged once per pin.
  *
+ * Stuck-at faults (property stuck=<bit>:<0|1>[,...]|none, the list replaces the previous one): output
+ * Q<bit> is stuck LOW or HIGH — a fault of the output pin (shorted to a rail, a dead output stage), so
+ * it drives that level whatever D, CP and OE do, OE HIGH included; the flip-flop behind it still loads,
+ * and clearing the fault shows its data again (or floats the pin while OE is HIGH). Setting or
+ * clearing raises, at once, the Q IRQs whose state changes.
+ *
  * Outputs are filtered by the part — a Q IRQ is raised only when its level or its floating state
  * changes. IRQ_FLAG_FILTERED is not set on them: simavr 1.6 compares only the value, so it would
  * swallow a float/drive change that keeps the level.
  */
 #include "hc574.h"
+#include "props.h"
 
 #include <ctype.h>
 #include <inttypes.h>
@@ -95,15 +102,18 @@ static bool hc574_input_changes(hc574_t *p, avr_irq_t *irq, uint32_t value, int 
 /* Raise the Q IRQs whose driven state (level, floating) differs from what they show now. */
 static void hc574_drive(hc574_t *p)
 {
-	bool floating = hc574_level(p, HC574_IRQ_OE) == HC574_OE_DISABLED;
-	/* A floating output keeps the level it last drove; a driven one shows the flip-flop. */
-	uint8_t level = floating ? p->q_level : p->stored;
-	/* Kept as a mask on purpose: Debian's GCC 12.2 at -O2 miscompiled the equivalent per-bit
+	/* OE HIGH floats every output but the stuck ones, which drive their level regardless. */
+	bool disabled = hc574_level(p, HC574_IRQ_OE) == HC574_OE_DISABLED;
+	uint8_t floating = disabled ? (uint8_t)(~p->stuck_mask & HC574_BYTE_MASK) : 0;
+	uint8_t driven = (uint8_t)((p->stored & ~p->stuck_mask) | (p->stuck_level & p->stuck_mask));
+	/* A floating output keeps the level it last drove; a driven one shows the flip-flop or its fault.
+	 * Kept as masks on purpose: Debian's GCC 12.2 at -O2 miscompiled the equivalent per-bit
 	 * "bool now != bool was || ..." test in this loop (it tested only `was`). */
-	uint8_t changed = floating != p->q_floating ? HC574_BYTE_MASK : (uint8_t)(level ^ p->q_level);
+	uint8_t level = (uint8_t)((driven & ~floating) | (p->q_level & floating));
+	uint8_t changed = (uint8_t)((level ^ p->q_level) | (floating ^ p->q_floating));
 	for (int i = 0; i < HC574_BITS; i++)
 		if ((changed >> i) & 1u)
-			avr_raise_irq_float(p->irq + HC574_IRQ_Q0 + i, (level >> i) & 1u, floating);
+			avr_raise_irq_float(p->irq + HC574_IRQ_Q0 + i, (level >> i) & 1u, (floating >> i) & 1u);
 	p->q_level = level;
 	p->q_floating = floating;
 }
@@ -175,7 +185,7 @@ void hc574_init(avr_t *avr, hc574_t *p, const char *name, const lle_part_env_t *
 	for (int i = 0; i < HC574_BITS; i++)
 		avr_raise_irq_float(p->irq + HC574_IRQ_Q0 + i, (p->stored >> i) & 1u, 0);
 	p->q_level = p->stored;
-	p->q_floating = false;
+	p->q_floating = 0;
 
 	for (int i = HC574_IRQ_D0; i <= HC574_IRQ_D7; i++)
 		avr_irq_register_notify(p->irq + i, hc574_d_hook, p);
@@ -211,6 +221,28 @@ static int hc574_kind_init(avr_t *avr, void *part, const char *name, const char 
 	return 0;
 }
 
+/* set hook: stuck=<bit>:<0|1>[,...]|none replaces the stuck-at faults and drives the outputs now. */
+static int hc574_kind_set(void *part, const char *key, const char *value, char *err, size_t err_len)
+{
+	static const props_list_spec_t stuck = {.key = "stuck", .index_name = "bit", .index_count = HC574_BITS,
+	                                        .value_name = "level", .value_min = 0, .value_max = 1,
+	                                        .value_integer = true};
+	hc574_t *p = part;
+	if (strcmp(key, stuck.key) != 0)
+		return props_unknown(key, "hc574", "stuck", err, err_len);
+	props_item_t items[HC574_BITS];
+	int count = props_list(&stuck, value, items, err, err_len);
+	if (count < 0)
+		return -1;
+	p->stuck_mask = p->stuck_level = 0;
+	for (int i = 0; i < count; i++) {
+		p->stuck_mask |= (uint8_t)(1u << items[i].index);
+		p->stuck_level |= (uint8_t)((items[i].value != 0) << items[i].index);
+	}
+	hc574_drive(p);
+	return 0;
+}
+
 static avr_irq_t *hc574_kind_irqs(void *part)
 {
 	return ((hc574_t *)part)->irq;
@@ -229,4 +261,5 @@ const lle_part_kind_t hc574_kind = {
 	.init = hc574_kind_init,
 	.irqs = hc574_kind_irqs,
 	.release = hc574_kind_release,
+	.set = hc574_kind_set,
 };

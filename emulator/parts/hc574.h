@@ -63,7 +63,9 @@ typedef struct hc574_t {
 	uint16_t float_logged;         /* bit i: "floating input" already said for input IRQ i */
 	uint8_t stored;                /* the flip-flops' contents, bit i = Q i */
 	uint8_t q_level;               /* the level last raised on each Q */
-	bool q_floating;               /* the Q IRQs were last raised floating (OE HIGH) */
+	uint8_t q_floating;            /* bit i: Q i was last raised floating (OE HIGH) */
+	uint8_t stuck_mask;            /* fault: bit i set = output Q i stuck ... */
+	uint8_t stuck_level;           /* ... at this bit's level (lle_part_set stuck=) */
 
 	uint64_t d_cycle[HC574_BITS];  /* cycle of the last level change of each D ... */
 	uint8_t d_changed;             /* ... valid where this bit is set */
@@ -77,7 +79,7 @@ typedef struct hc574_t {
 /*
  * Allocate the IRQs on avr's pool, draw the power-up contents from env->seed and drive them on Q
  * (OE starts LOW). env may be NULL (seed 0, reports to stderr). The bench's kind init also checks
- * the config (hc574 takes none).
+ * the config (hc574 takes none). Runtime property (lle_part_set): stuck=<bit>:<0|1>[,...]|none.
  */
 void hc574_init(avr_t *avr, hc574_t *p, const char *name, const lle_part_env_t *env);
 /* Free the IRQs (before the avr_t is terminated). */

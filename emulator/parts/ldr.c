@@ -32,6 +32,29 @@
  *
  * Divider. ldr-to-gnd: V = AVCC R / (R + R_fixed); ldr-to-avcc: V = AVCC R_fixed / (R + R_fixed).
  *
+ * Faults (runtime properties, lle_part_set; each list replaces the previous one). They are faults of
+ * the electrical path: the cell's own conductance G keeps following the light underneath, so clearing
+ * a fault reads the cell as it would be now.
+ *   dead=<k,...>|none: LDR k is open-circuit, R = infinity, G = 0. No current flows through R_fixed,
+ *     so the ADC pin sits at R_fixed's rail: AVCC for ldr-to-gnd (R / (R + R_fixed) -> 1), 0 V for
+ *     ldr-to-avcc (R_fixed / (R + R_fixed) -> 0). (The ADC input's own resistance, R_AIN = 100 MOhm
+ *     typical in the ATmega328P datasheet's "ADC characteristics", is neglected here as everywhere
+ *     in this model.)
+ *   stuck=<k>:<ohm>[,...]|none: LDR k's resistance is fixed at ohm >= 0 (0: a shorted cell; large: a
+ *     cracked one). dead wins over stuck on the same LDR (nothing is connected to be stuck).
+ *
+ * Flicker (flicker_hz=<f>, 0..10 kHz, and flicker_depth=<d>, 0..1): the ambient illuminance becomes
+ * E_amb(t) = ambient (1 + d sin(2 pi f t)), t the board's simulated time. f is the light's frequency:
+ * lamps on 50/60 Hz mains flicker at 100/120 Hz (the power, ~ the square of the current, peaks twice
+ * per mains cycle), so mains flicker is flicker_hz=100 or 120. The target G(E(t)) now varies within
+ * an interval, and has no closed-form lag response (G ~ E^gamma of a sine, tau switching with the
+ * sign of G(E) - G), so the lag is integrated over sub-steps of at most 1 / (32 f), each exactly with
+ * the light at its midpoint (midpoint rule: the fundamental of the ripple is attenuated by
+ * sinc(pi / 32) ~ 1 - 0.16 %, no phase error). The path without flicker (f = 0, d = 0 or no ambient
+ * light) is the exact closed form above, unchanged. Conversions sample G at their instant as before.
+ * Above 10 kHz the CdS lag (tau ~ tens of ms) leaves a ripple of < 1e-3 of the light's, while the
+ * sub-steps cost grows with f: refused.
+ *
  * ADC (simavr 1.6 avr_adc.c). simavr raises ADC_IRQ_OUT_TRIGGER with the avr_adc_mux_t of ADMUX when a
  * conversion starts (ADSC written, or the next free-running conversion), and converts, when ADCL/ADCH
  * is read, the millivolts last raised on ADC_IRQ_ADC0 + channel as (mV * 1023) / Vref (it scales by
@@ -62,6 +85,7 @@
 #include <string.h>
 
 #include "avr_adc.h"
+#include "props.h"
 
 /* GL5528 data sheet: the light resistance is specified at 10 lx (R10). */
 #define LDR_R10_LUX 10.0
@@ -71,6 +95,9 @@
 #define LDR_RIGHT_ANGLE_DEG 90.0
 #define LDR_LOG_LEN 240
 #define LDR_BITS_PER_BYTE 8
+/* Flicker: sub-steps per period of the light's ripple, and the highest frequency taken. */
+#define LDR_FLICKER_STEPS_PER_PERIOD 32.0
+#define LDR_FLICKER_MAX_HZ 10000.0
 
 static void ldr_say(ldr_t *p, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
@@ -106,19 +133,50 @@ static double conductance_at(const ldr_config_t *c, double lux)
 	return light + 1.0 / c->r_dark_ohm;
 }
 
-/* Advance every G to the board's present with the exact first-order step. */
+static bool ldr_flickers(const ldr_t *p)
+{
+	return p->flicker_hz > 0 && p->flicker_depth > 0 && p->ambient_lux > 0;
+}
+
+/* The ambient illuminance at t_s of the board's time: ambient (1 + depth sin(2 pi f t)). */
+static double ldr_ambient_at(const ldr_t *p, double t_s)
+{
+	if (!ldr_flickers(p))
+		return p->ambient_lux;
+	return p->ambient_lux * (1.0 + p->flicker_depth * sin(2.0 * M_PI * p->flicker_hz * t_s));
+}
+
+/* The exact first-order step of LDR k's G over dt_s towards a constant target. */
+static void ldr_step(ldr_t *p, int k, double target, double dt_s)
+{
+	double tau_ms = target > p->g[k] ? p->cfg.tau_rise_ms : p->cfg.tau_decay_ms;
+	p->g[k] = target + (p->g[k] - target) * exp(-dt_s * LDR_MS_PER_S / tau_ms);
+}
+
+/* Flicker: sub-steps of at most 1 / (32 f) from t0_s on, each with the light at its midpoint. */
+static void ldr_advance_flicker(ldr_t *p, double t0_s, double dt_s)
+{
+	double steps = ceil(dt_s * p->flicker_hz * LDR_FLICKER_STEPS_PER_PERIOD);
+	double h_s = dt_s / steps;
+	for (double i = 0; i < steps; i++) {
+		double ambient = ldr_ambient_at(p, t0_s + (i + 0.5) * h_s);
+		for (int k = 0; k < p->cfg.sensors; k++)
+			ldr_step(p, k, conductance_at(&p->cfg, p->led_lux[k] + ambient), h_s);
+	}
+}
+
+/* Advance every G to the board's present: the exact first-order step, or sub-steps under flicker. */
 static void ldr_advance(ldr_t *p)
 {
 	uint64_t now = p->avr->cycle;
 	if (now <= p->g_cycle)
 		return;
 	double dt_s = (double)(now - p->g_cycle) / (double)p->avr->frequency;
-	double tau_rise_s = p->cfg.tau_rise_ms / LDR_MS_PER_S, tau_decay_s = p->cfg.tau_decay_ms / LDR_MS_PER_S;
-	for (int k = 0; k < p->cfg.sensors; k++) {
-		double target = p->g_target[k];
-		double tau = target > p->g[k] ? tau_rise_s : tau_decay_s;
-		p->g[k] = target + (p->g[k] - target) * exp(-dt_s / tau);
-	}
+	if (ldr_flickers(p))
+		ldr_advance_flicker(p, (double)p->g_cycle / (double)p->avr->frequency, dt_s);
+	else
+		for (int k = 0; k < p->cfg.sensors; k++)
+			ldr_step(p, k, p->g_target[k], dt_s);
 	p->g_cycle = now;
 }
 
@@ -216,24 +274,31 @@ static double ldr_gaussian(ldr_t *p)
 
 double ldr_illuminance(ldr_t *p, int k)
 {
-	return p->led_lux[k] + p->ambient_lux;
-}
-
-double ldr_conductance(ldr_t *p, int k)
-{
-	ldr_advance(p);
-	return p->g[k];
+	return p->led_lux[k] + ldr_ambient_at(p, (double)p->avr->cycle / (double)p->avr->frequency);
 }
 
 double ldr_resistance(ldr_t *p, int k)
 {
-	return 1.0 / ldr_conductance(p, k);
+	if (p->dead & (1u << k))
+		return INFINITY;
+	if (p->stuck & (1u << k))
+		return p->stuck_ohm[k];
+	ldr_advance(p);
+	return 1.0 / p->g[k];
+}
+
+double ldr_conductance(ldr_t *p, int k)
+{
+	return 1.0 / ldr_resistance(p, k);
 }
 
 double ldr_voltage_mv(ldr_t *p, int k)
 {
 	double r = ldr_resistance(p, k), rf = p->cfg.r_fixed_ohm;
-	double low_side = p->cfg.divider == LDR_DIVIDER_TO_GND ? r : rf; /* between the ADC pin and GND */
+	bool to_gnd = p->cfg.divider == LDR_DIVIDER_TO_GND;
+	if (isinf(r)) /* open: no current through R_fixed, the pin sits at R_fixed's rail */
+		return to_gnd ? p->cfg.avcc_mv : 0.0;
+	double low_side = to_gnd ? r : rf; /* between the ADC pin and GND */
 	return p->cfg.avcc_mv * low_side / (r + rf);
 }
 
@@ -404,29 +469,10 @@ static const struct ldr_range {
 
 static bool parse_int(const char *text, size_t len, int *out)
 {
-	char buf[32], *end;
-	if (len == 0 || len >= sizeof(buf))
-		return false;
-	memcpy(buf, text, len);
-	buf[len] = '\0';
-	long v = strtol(buf, &end, 10);
-	if (*end || v < INT32_MIN || v > INT32_MAX)
+	long v;
+	if (!props_long(text, len, &v) || v < INT32_MIN || v > INT32_MAX)
 		return false;
 	*out = (int)v;
-	return true;
-}
-
-static bool parse_real(const char *text, size_t len, double *out)
-{
-	char buf[64], *end;
-	if (len == 0 || len >= sizeof(buf))
-		return false;
-	memcpy(buf, text, len);
-	buf[len] = '\0';
-	double v = strtod(buf, &end);
-	if (*end || !isfinite(v))
-		return false;
-	*out = v;
 	return true;
 }
 
@@ -539,7 +585,7 @@ int ldr_parse_config(const char *config, ldr_config_t *cfg, char *err, size_t er
 			ok = parse_int(value, value_len, field);
 			break;
 		case KEY_REAL:
-			ok = parse_real(value, value_len, field);
+			ok = props_double(value, value_len, field);
 			break;
 		case KEY_DIVIDER:
 			if (value_len == strlen("ldr-to-gnd") && strncmp(value, "ldr-to-gnd", value_len) == 0) {
@@ -574,6 +620,42 @@ int ldr_parse_config(const char *config, ldr_config_t *cfg, char *err, size_t er
 	return check_config(cfg, channels, err, err_len);
 }
 
+/* --- runtime properties (faults, flicker) --------------------------------------------------------- */
+
+/* dead=<k,...>|none or stuck=<k>:<ohm>[,...]|none: replace that fault list. */
+static int ldr_set_faults(ldr_t *p, bool dead, const char *value, char *err, size_t err_len)
+{
+	const props_list_spec_t spec = {.key = dead ? "dead" : "stuck", .index_name = "LDR",
+	                                .index_count = p->cfg.sensors, .value_name = dead ? NULL : "ohm",
+	                                .value_min = 0, .value_max = HUGE_VAL};
+	props_item_t items[LDR_MAX_SENSORS];
+	int count = props_list(&spec, value, items, err, err_len);
+	if (count < 0)
+		return -1;
+	uint8_t mask = 0;
+	for (int i = 0; i < count; i++) {
+		mask |= (uint8_t)(1u << items[i].index);
+		if (!dead)
+			p->stuck_ohm[items[i].index] = items[i].value;
+	}
+	*(dead ? &p->dead : &p->stuck) = mask;
+	return 0;
+}
+
+/* set hook: dead=, stuck=, flicker_hz=, flicker_depth=; G is first brought to the present. */
+static int ldr_kind_set(void *part, const char *key, const char *value, char *err, size_t err_len)
+{
+	ldr_t *p = part;
+	ldr_advance(p); /* what happened so far happened under the old properties */
+	if (strcmp(key, "dead") == 0 || strcmp(key, "stuck") == 0)
+		return ldr_set_faults(p, strcmp(key, "dead") == 0, value, err, err_len);
+	if (strcmp(key, "flicker_hz") == 0)
+		return props_real(key, value, 0.0, LDR_FLICKER_MAX_HZ, &p->flicker_hz, err, err_len);
+	if (strcmp(key, "flicker_depth") == 0)
+		return props_real(key, value, 0.0, 1.0, &p->flicker_depth, err, err_len);
+	return props_unknown(key, "ldr", "dead, stuck, flicker_hz, flicker_depth", err, err_len);
+}
+
 /* --- the part kind ------------------------------------------------------------------------------ */
 
 static int ldr_kind_init(avr_t *avr, void *part, const char *name, const char *config, const lle_part_env_t *env,
@@ -603,4 +685,5 @@ const lle_part_kind_t ldr_kind = {
 	.init = ldr_kind_init,
 	.irqs = ldr_kind_irqs,
 	.release = ldr_kind_release,
+	.set = ldr_kind_set,
 };

@@ -15,7 +15,9 @@
  *
  * Inputs from the bench: ldr_set_lit (the floor's lit set changed now: a light link from the
  * scanner's matrix part calls it), ldr_set_pose, ldr_set_ambient, ldr_set_height and ldr_set_noise
- * (physical quantities settable at any time, effective at the board's present).
+ * (physical quantities settable at any time, effective at the board's present), and the runtime
+ * properties of lle_part_set: dead=, stuck= (faults of a cell), flicker_hz=, flicker_depth= (the
+ * ambient light's ripple), described at the top of ldr.c.
  */
 #ifndef LEDLOC_LDR_H
 #define LEDLOC_LDR_H
@@ -97,6 +99,12 @@ typedef struct ldr_t {
 	double g[LDR_MAX_SENSORS]; /* conductance (S) at cycle g_cycle; advanced lazily */
 	uint64_t g_cycle;
 
+	uint8_t dead;            /* fault: bit k = LDR k open-circuit (no LDR in its divider) */
+	uint8_t stuck;           /* fault: bit k = LDR k's resistance fixed at stuck_ohm[k] */
+	double stuck_ohm[LDR_MAX_SENSORS];
+	double flicker_hz;       /* the ambient light's ripple frequency (the light's, twice the mains') */
+	double flicker_depth;    /* ... and depth: E_amb(t) = ambient (1 + depth sin(2 pi f t)) */
+
 	double noise_mv;         /* sensor noise: Gaussian, this standard deviation, on each conversion */
 	uint64_t rng;            /* its generator state, drawn from the bench seed */
 
@@ -132,7 +140,8 @@ void ldr_set_height(ldr_t *p, double height_mm);
 void ldr_set_noise(ldr_t *p, double sigma_mv);
 
 /* At the board's present: the illuminance (lx), conductance (S), resistance (ohm) and divider
- * voltage (mV) of LDR k (0 <= k < sensors). */
+ * voltage (mV) of LDR k (0 <= k < sensors), faults included: a dead LDR has conductance 0 (resistance
+ * infinite), a stuck one its fixed resistance. */
 double ldr_illuminance(ldr_t *p, int k);
 double ldr_conductance(ldr_t *p, int k);
 double ldr_resistance(ldr_t *p, int k);

@@ -13,6 +13,11 @@
  * the final state (a same-cycle intermediate lasts no time).
  *
  * Config: rows=R cols=C map=a:s,a:s,...  (one anode:sink pair per LED, in LED index order).
+ *
+ * Faults (runtime properties, each list replacing the previous one): dead_leds=<i,...>|none — LED i
+ * is open and never conducts, whatever its nets do; dead_sinks=<j,...>|none — the column transistor
+ * of sink net j never conducts (its gate or channel is open), so no LED on that net does. The lit set
+ * is recomputed at once, so a change shows in the timeline and reaches observers at the present.
  */
 #include <stdbool.h>
 #include <stdio.h>
@@ -20,6 +25,7 @@
 #include <string.h>
 
 #include "matrix.h"
+#include "props.h"
 
 static void notify(const matrix_t *m, const uint8_t *lit)
 {
@@ -30,9 +36,12 @@ static void notify(const matrix_t *m, const uint8_t *lit)
 static void record(matrix_t *m)
 {
 	uint8_t lit[MATRIX_BITMAP_BYTES] = {0};
+	uint32_t sinking = m->sink_low & ~m->dead_sinks;
 	for (int i = 0; i < m->leds; i++)
-		if ((m->anode_high >> m->led_anode[i] & 1) && (m->sink_low >> m->led_sink[i] & 1))
+		if ((m->anode_high >> m->led_anode[i] & 1) && (sinking >> m->led_sink[i] & 1))
 			lit[i / 8] |= (uint8_t)(1u << (i % 8));
+	for (int b = 0; b < MATRIX_BITMAP_BYTES; b++)
+		lit[b] &= (uint8_t)~m->dead_leds[b];
 	matrix_change_t *last = m->len ? &m->changes[m->len - 1] : NULL;
 	if (last && memcmp(last->lit, lit, sizeof(lit)) == 0)
 		return;
@@ -193,6 +202,32 @@ static int kind_init(avr_t *avr, void *state, const char *name, const char *conf
 	return 0;
 }
 
+/* set hook: dead_leds=<i,...>|none or dead_sinks=<j,...>|none; the lit set is recomputed now. */
+static int kind_set(void *state, const char *key, const char *value, char *err, size_t err_len)
+{
+	matrix_t *m = state;
+	const props_list_spec_t leds = {.key = "dead_leds", .index_name = "LED", .index_count = m->leds};
+	const props_list_spec_t sinks = {.key = "dead_sinks", .index_name = "sink net", .index_count = MATRIX_MAX_SINKS};
+	bool is_leds = strcmp(key, leds.key) == 0;
+	if (!is_leds && strcmp(key, sinks.key) != 0)
+		return props_unknown(key, "matrix", "dead_leds, dead_sinks", err, err_len);
+	props_item_t items[MATRIX_MAX_LEDS];
+	int count = props_list(is_leds ? &leds : &sinks, value, items, err, err_len);
+	if (count < 0)
+		return -1;
+	if (is_leds) {
+		memset(m->dead_leds, 0, sizeof(m->dead_leds));
+		for (int i = 0; i < count; i++)
+			m->dead_leds[items[i].index / 8] |= (uint8_t)(1u << (items[i].index % 8));
+	} else {
+		m->dead_sinks = 0;
+		for (int i = 0; i < count; i++)
+			m->dead_sinks |= 1u << items[i].index;
+	}
+	record(m);
+	return 0;
+}
+
 static avr_irq_t *kind_irqs(void *state)
 {
 	return ((matrix_t *)state)->irq;
@@ -211,4 +246,5 @@ const lle_part_kind_t matrix_kind = {
 	.init = kind_init,
 	.irqs = kind_irqs,
 	.release = kind_release,
+	.set = kind_set,
 };

@@ -39,6 +39,8 @@ typedef struct matrix_t {
 	int8_t led_sink[MATRIX_MAX_LEDS];  /* the sink net of each LED */
 	uint64_t anode_high;               /* nets driven high now (floating counts as not driven) */
 	uint32_t sink_low;                 /* nets sinking now */
+	uint8_t dead_leds[MATRIX_BITMAP_BYTES]; /* fault: open LEDs (bit i = LED i), never conduct */
+	uint32_t dead_sinks;               /* fault: sink nets whose column transistor never conducts */
 	char names[MATRIX_IRQ_COUNT][8];   /* "ANODE63", "SINK15": simavr wants a name per IRQ */
 	const char *name_ptrs[MATRIX_IRQ_COUNT];
 	matrix_change_t *changes;          /* the exact timeline, oldest first */

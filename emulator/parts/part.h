@@ -48,6 +48,12 @@ typedef struct lle_part_kind {
 	void (*release)(void *part);        /* free what init allocated (may be NULL) */
 	/* Strict mode: has the part been used in a way it does not model? (NULL: it never is) */
 	int (*failed)(const void *part);
+	/*
+	 * A runtime property (a fault, a physical quantity), effective at the part's board's present: one
+	 * "key=value" word of lle_part_set, split at the first '='. Returns 0, or -1 with a reason naming
+	 * the key and what it allows in err (and the part unchanged). NULL: the kind has none.
+	 */
+	int (*set)(void *part, const char *key, const char *value, char *err, size_t err_len);
 } lle_part_kind_t;
 
 /* Deterministic 64-bit mix (splitmix64) for power-up states drawn from the seed. */

@@ -6,6 +6,19 @@
  * times are tens of µs, above any quantum the bench allows). A seeded fault plan may drop, delay
  * or corrupt (clear crc_ok) packets; explicit packet numbers can be dropped too. Every packet is
  * kept in a trace (for python-can: harness/air.py), and packets can be injected from outside.
+ *
+ * Bursty loss follows the Gilbert-Elliott channel: a two-state Markov chain stepped once per packet
+ * (good -> bad with p_enter, bad -> good with p_leave), a packet in the bad state lost with
+ * loss_in_burst. In the long run the chain is bad a fraction p_enter / (p_enter + p_leave) of the
+ * packets, in runs of 1 / p_leave packets on average. Its draws come after the independent drop and
+ * corrupt draws of the same packet, from the same seeded stream, and only while the model is on, so
+ * a plan without bursts draws exactly what it did before they existed.
+ *
+ * A muted radio (a robot absent, out of range or powered off) is neither heard nor hears: its packets
+ * are traced DROPPED | MUTED and reach no one, and nothing is delivered to it (checked again when a
+ * packet in flight arrives). A packet whose every would-be receiver is muted is traced the same way.
+ * Every packet draws its fault-plan numbers whatever is muted, so muting one radio does not change
+ * the fates drawn for the others' packets.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -52,7 +65,8 @@ static void deliver(lle_board_t *board, uint32_t value, void *ctx)
 	(void)board;
 	(void)value;
 	delivery_t *d = ctx;
-	nrf24_air_receive(d->to->state, &d->packet);
+	if (!d->to->muted)
+		nrf24_air_receive(d->to->state, &d->packet);
 	d->to = NULL; /* done: reclaimed below or with the bench */
 }
 
@@ -95,6 +109,32 @@ static bool explicit_drop(const lle_air_t *air, uint64_t number)
 	return false;
 }
 
+/* The burst model's step for one packet: is it lost in a burst? */
+static bool burst_lost(lle_air_t *air)
+{
+	if (!air->burst_enter && !air->burst_leave && !air->burst_loss)
+		return false; /* off */
+	double u = air_random(air);
+	air->burst_bad = air->burst_bad ? u >= air->burst_leave : u < air->burst_enter;
+	return air->burst_bad && air_random(air) < air->burst_loss;
+}
+
+/* Is the packet kept from everyone by muting: a muted sender, or radios to hear it all muted? */
+static bool muted_away(const lle_air_t *air, const lle_air_radio_t *sender)
+{
+	if (sender && sender->muted)
+		return true;
+	int receivers = 0;
+	for (int i = 0; i < air->radio_count; i++) {
+		if (&air->radios[i] == sender)
+			continue;
+		if (!air->radios[i].muted)
+			return false;
+		receivers++;
+	}
+	return receivers > 0;
+}
+
 /* Put a packet on the air from `sender` (NULL: injected from outside) at time now. */
 static void broadcast(lle_bench_t *bench, lle_air_radio_t *sender, const lle_air_packet_t *sent, uint64_t now,
                       uint64_t airtime)
@@ -109,6 +149,10 @@ static void broadcast(lle_bench_t *bench, lle_air_radio_t *sender, const lle_air
 		fate |= LLE_AIR_CORRUPTED;
 		packet.crc_ok = 0;
 	}
+	if (burst_lost(air))
+		fate |= LLE_AIR_DROPPED | LLE_AIR_BURST;
+	if (muted_away(air, sender))
+		fate |= LLE_AIR_DROPPED | LLE_AIR_MUTED;
 	uint64_t arrival = now + airtime + air->delay_ns;
 	if (air->delay_ns)
 		fate |= LLE_AIR_DELAYED;
@@ -117,7 +161,7 @@ static void broadcast(lle_bench_t *bench, lle_air_radio_t *sender, const lle_air
 		return;
 	for (int i = 0; i < air->radio_count; i++) {
 		lle_air_radio_t *to = &air->radios[i];
-		if (to == sender)
+		if (to == sender || to->muted)
 			continue;
 		delivery_t *d = new_delivery(air);
 		if (!d) {
@@ -176,6 +220,39 @@ int lle_air_set_faults(lle_bench_t *bench, double drop_probability, double corru
 	bench->air.corrupt_probability = corrupt_probability;
 	bench->air.delay_ns = delay_ns;
 	return LLE_OK;
+}
+
+int lle_air_set_bursts(lle_bench_t *bench, double p_enter, double p_leave, double loss_in_burst)
+{
+	const struct {
+		const char *name;
+		double value;
+	} args[] = {{"p_enter", p_enter}, {"p_leave", p_leave}, {"loss_in_burst", loss_in_burst}};
+	for (size_t i = 0; i < sizeof(args) / sizeof(args[0]); i++)
+		if (!(args[i].value >= 0 && args[i].value <= 1))
+			return lle_fail(bench, LLE_ERR_ARG, "burst model: %s must be a probability in [0, 1], got %g",
+			                args[i].name, args[i].value);
+	bench->air.burst_enter = p_enter;
+	bench->air.burst_leave = p_leave;
+	bench->air.burst_loss = loss_in_burst;
+	bench->air.burst_bad = false; /* a new plan starts in the good state */
+	return LLE_OK;
+}
+
+int lle_air_set_muted(lle_bench_t *bench, const char *radio_part, int muted)
+{
+	lle_air_t *air = &bench->air;
+	char names[LLE_MAX_RADIOS * (LLE_NAME_LEN + 2)] = "";
+	for (int i = 0; i < air->radio_count; i++) {
+		if (radio_part && strcmp(air->radios[i].name, radio_part) == 0) {
+			air->radios[i].muted = muted != 0;
+			return LLE_OK;
+		}
+		strcat(names, i ? ", " : "");
+		strcat(names, air->radios[i].name);
+	}
+	return lle_fail(bench, LLE_ERR_ARG, "no radio part '%s' on the air (radios: %s)", radio_part ? radio_part : "",
+	                air->radio_count ? names : "none");
 }
 
 int lle_air_drop_packets(lle_bench_t *bench, const uint64_t *numbers, size_t count)

@@ -135,6 +135,7 @@ typedef struct lle_air_radio {
 	lle_board_t *board;
 	void *state;             /* the radio part (nrf24_t) */
 	char name[LLE_NAME_LEN];
+	bool muted;              /* absent / out of range / off: neither heard nor hears */
 } lle_air_radio_t;
 
 struct delivery;
@@ -146,6 +147,8 @@ typedef struct lle_air {
 	uint64_t rng;
 	double drop_probability, corrupt_probability;
 	uint64_t delay_ns;
+	double burst_enter, burst_leave, burst_loss; /* Gilbert-Elliott: good->bad, bad->good, loss when bad */
+	bool burst_bad;          /* the burst model's state before the next packet */
 	uint64_t *drop_numbers;
 	size_t drop_count;
 	lle_air_record_t *trace;

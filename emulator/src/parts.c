@@ -79,6 +79,46 @@ int lle_part_add(lle_bench_t *bench, int board_index, const char *kind_name, con
 	return bench->part_count++;
 }
 
+/* One "key=value" word of lle_part_set, handed to the kind's set hook. */
+static int part_set_word(lle_bench_t *bench, lle_part_t *part, const char *word, size_t len)
+{
+	const char *eq = memchr(word, '=', len);
+	if (!eq || eq == word)
+		return lle_fail(bench, LLE_ERR_ARG, "part '%s' (%s): '%.*s' is not key=value", part->name,
+		                part->kind->kind, (int)len, word);
+	char *key = strndup(word, (size_t)(eq - word));
+	char *value = strndup(eq + 1, len - (size_t)(eq - word) - 1);
+	char err[256] = "";
+	int rc = LLE_OK;
+	if (!key || !value)
+		rc = lle_fail(bench, LLE_ERR_SYS, "out of memory setting part '%s'", part->name);
+	else if (part->kind->set(part->state, key, value, err, sizeof(err)) != 0)
+		rc = lle_fail(bench, LLE_ERR_ARG, "part '%s' (%s): %s", part->name, part->kind->kind, err);
+	free(key);
+	free(value);
+	return rc;
+}
+
+int lle_part_set(lle_bench_t *bench, const char *name, const char *words)
+{
+	lle_part_t *part = name ? lle_part_find(bench, name) : NULL;
+	if (!part)
+		return lle_fail(bench, LLE_ERR_ARG, "no part '%s' to set", name ? name : "");
+	if (!part->kind->set)
+		return lle_fail(bench, LLE_ERR_ARG, "part '%s' (%s) has no settable properties (hc574, matrix and ldr "
+		                "have)", part->name, part->kind->kind);
+	for (const char *word = words ? words : ""; *word;) {
+		size_t len = strcspn(word, " \t\r\n");
+		if (len) {
+			int rc = part_set_word(bench, part, word, len);
+			if (rc != LLE_OK)
+				return rc;
+		}
+		word += len + (word[len] != '\0');
+	}
+	return LLE_OK;
+}
+
 void lle_parts_free(lle_bench_t *bench)
 {
 	for (int i = 0; i < bench->drive_count; i++)
