@@ -1,6 +1,7 @@
 /*
- * parts.c — chip models on the bench: made by kind name from data, wired IRQ to IRQ, and reachable
- * by name ("latch0.CP", "scanner.PC0") for wiring, tests and traces.
+ * parts.c — chip models on the bench: made by kind name from data, wired IRQ to IRQ, reachable
+ * by name ("latch0.CP", "scanner.PC0") for wiring, tests and traces, and given runtime properties
+ * (faults, physical quantities) by "key=value" words through their kind's set hook.
  */
 #include <stdio.h>
 #include <stdlib.h>
