@@ -205,11 +205,12 @@ class Light:
 
     # -- readings at the robot board's present ---------------------------------------------------
     def illuminance(self, k: int) -> float:
-        """Illuminance at LDR k now, lx (lit LEDs + ambient)."""
+        """Illuminance at LDR k now, lx (lit LEDs + ambient, flicker included)."""
         return self._read(self._lib.lle_ldr_illuminance, k)
 
     def resistance(self, k: int) -> float:
-        """Resistance of LDR k now, ohm (the exact first-order response, no sampling)."""
+        """Resistance of LDR k now, ohm (the exact first-order response, no sampling; sub-stepped
+        under flicker). Faults (bench.set_part): inf for a dead LDR, the fixed value for a stuck one."""
         return self._read(self._lib.lle_ldr_resistance, k)
 
     def voltage_mv(self, k: int) -> float:

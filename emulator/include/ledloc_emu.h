@@ -207,8 +207,9 @@ int lle_ldr_set_ambient(lle_bench_t *bench, const char *part, double lux);
  * conversion, >= 0; seeded from the bench seed). */
 int lle_ldr_set_height(lle_bench_t *bench, const char *part, double height_mm);
 int lle_ldr_set_noise(lle_bench_t *bench, const char *part, double sigma_mv);
-/* LDR k at its board's present: illuminance (lx), resistance (ohm, exact), divider voltage (mV).
- * NaN (and the reason in lle_bench_error) for an unknown part or sensor. */
+/* LDR k at its board's present: illuminance (lx), resistance (ohm; exact, or sub-stepped under
+ * flicker), divider voltage (mV), faults and flicker (lle_part_set) included: a dead LDR's resistance
+ * is +infinity. NaN (and the reason in lle_bench_error) for an unknown part or sensor. */
 double lle_ldr_illuminance(lle_bench_t *bench, const char *part, int k);
 double lle_ldr_resistance(lle_bench_t *bench, const char *part, int k);
 double lle_ldr_voltage_mv(lle_bench_t *bench, const char *part, int k);

@@ -287,11 +287,6 @@ double ldr_resistance(ldr_t *p, int k)
 	return 1.0 / p->g[k];
 }
 
-double ldr_conductance(ldr_t *p, int k)
-{
-	return 1.0 / ldr_resistance(p, k);
-}
-
 double ldr_voltage_mv(ldr_t *p, int k)
 {
 	double r = ldr_resistance(p, k), rf = p->cfg.r_fixed_ohm;

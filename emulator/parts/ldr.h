@@ -139,11 +139,10 @@ void ldr_set_height(ldr_t *p, double height_mm);
 /* Sensor noise (mV, standard deviation, >= 0) added to the divider voltage at each conversion; 0 off. */
 void ldr_set_noise(ldr_t *p, double sigma_mv);
 
-/* At the board's present: the illuminance (lx), conductance (S), resistance (ohm) and divider
- * voltage (mV) of LDR k (0 <= k < sensors), faults included: a dead LDR has conductance 0 (resistance
- * infinite), a stuck one its fixed resistance. */
+/* At the board's present: the illuminance (lx, flicker included), resistance (ohm) and divider
+ * voltage (mV) of LDR k (0 <= k < sensors), faults included: a dead LDR's resistance is infinite, a
+ * stuck one's fixed. */
 double ldr_illuminance(ldr_t *p, int k);
-double ldr_conductance(ldr_t *p, int k);
 double ldr_resistance(ldr_t *p, int k);
 double ldr_voltage_mv(ldr_t *p, int k);
 
