@@ -94,7 +94,10 @@ HEXES := $(SCANNER_ELF:.elf=.hex) $(ROBOT_ELF:.elf=.hex)
 # The .mmcu placement is mandatory: without it simavr corrupts .data (parts-notes.md).
 # -gdwarf-2: Debian's avr-gdb 13.1 asserts (gdbtypes.h "idx < num_fields") on the DWARF 4 that
 # avr-gcc 5.4 writes for the scanner by default; DWARF 2 debugs the same.
-CFLAGS_COMMON := -std=c11 -Wall -Wextra -Werror -Os -gdwarf-2 -ffunction-sections -fdata-sections \
+# -mcall-prologues: register saves through shared prologue/epilogue routines instead of inline
+# push/pop sequences (~1.5 KB less flash on the scanner's float-heavy estimators; interrupt
+# handlers keep their own inline saves, so the refresh ISR's timing does not change).
+CFLAGS_COMMON := -std=c11 -Wall -Wextra -Werror -Os -mcall-prologues -gdwarf-2 -ffunction-sections -fdata-sections \
                  -Icommon -I$(GEN_DIR) -idirafter $(SIMAVR_INC) -include board.h -MMD -MP \
                  $(EXTRA_CFLAGS)
 LDFLAGS_COMMON := -Wl,--gc-sections -Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000

@@ -221,9 +221,10 @@ class Bench:
 
     # -- timed actions: every run stops at each one's instant, which then runs ------------------
     def at(self, t_ns: int, action: Callable[[], None], what: str) -> None:
-        """Run ``action`` when simulated time reaches t_ns (at once, at the next run, if that has passed);
+        """Run ``action`` when simulated time reaches t_ns (at the next run, if that has passed);
         ``what`` names it in errors. Every kind of run stops at the instant to let it act."""
-        heapq.heappush(self._actions, TimedAction(max(t_ns, self.now_ns), next(self._action_order), what, action))
+        due = TimedAction(max(t_ns, self.now_ns), next(self._action_order), what, action)
+        heapq.heappush(self._actions, due)
 
     def pending_actions(self) -> list[str]:
         """What is still scheduled, soonest first: "<t_ns> <what>"."""
@@ -260,7 +261,7 @@ class Bench:
     def run_until_ns(self, t_ns: int) -> None:
         next_end = self._segments(t_ns)
         while (end := next_end()) is not None:
-            self._around_run(lambda: self._lib.lle_bench_run_until(self._h, end))
+            self._around_run(lambda end=end: self._lib.lle_bench_run_until(self._h, end))
 
     def run_for(self, seconds: float) -> None:
         """Run every board for this much simulated time."""
@@ -322,7 +323,8 @@ class Bench:
         next_end = self._segments(self.now_ns + to_ns(timeout))
         index = self.index(board)
         while self.uart_available(board) < min_bytes and (end := next_end()) is not None:
-            self._around_run(lambda: self._lib.lle_bench_run_until_uart(self._h, end, index, min_bytes))
+            self._around_run(lambda end=end: self._lib.lle_bench_run_until_uart(
+                self._h, end, index, min_bytes))
         return self.uart_available(board) >= min_bytes
 
     def open_pty(self, board: str) -> str:
@@ -347,8 +349,8 @@ class Bench:
         wall, sim = self._pace_origin
         next_end = self._segments(self.now_ns + to_ns(seconds))
         while (end := next_end()) is not None:
-            duration = end - self.now_ns
-            self._around_run(lambda: self._lib.lle_bench_run_paced(self._h, duration, ctypes.byref(wall), sim))
+            self._around_run(lambda d=end - self.now_ns: self._lib.lle_bench_run_paced(
+                self._h, d, ctypes.byref(wall), sim))
 
     def close_pty(self, board: str) -> None:
         self._lib.lle_uart_close_pty(self._h, self.index(board))

@@ -99,7 +99,8 @@ class Fault:
         if not (math.isfinite(self.at_ms) and self.at_ms >= 0):
             raise FaultPlanError(f"{self.kind}: at_ms must be >= 0, got {self.at_ms}")
         if self.until_ms is not None and not (math.isfinite(self.until_ms) and self.until_ms > self.at_ms):
-            raise FaultPlanError(f"{self.kind}: until_ms must be after at_ms ({self.at_ms}), got {self.until_ms}")
+            raise FaultPlanError(
+                f"{self.kind}: until_ms must be after at_ms ({self.at_ms}), got {self.until_ms}")
 
     def impose(self, state: FaultState, board: Board) -> None:
         """Add what this fault does while active to the state (events impose nothing)."""
@@ -218,9 +219,11 @@ class RobotReset(Fault):
     def check(self, board: Board) -> None:
         super().check(board)
         if self.until_ms is not None:
-            raise FaultPlanError(f"{self.kind}: a reset is an event: it takes at_ms (and hold_ms), not until_ms")
+            raise FaultPlanError(
+                f"{self.kind}: a reset is an event: it takes at_ms (and hold_ms), not until_ms")
         if self.cause not in RESET_CAUSES:
-            raise FaultPlanError(f"{self.kind}: cause must be one of {', '.join(RESET_CAUSES)}, got {self.cause!r}")
+            raise FaultPlanError(
+                f"{self.kind}: cause must be one of {', '.join(RESET_CAUSES)}, got {self.cause!r}")
         if not (math.isfinite(self.hold_ms) and 0 <= self.hold_ms <= 10_000):
             raise FaultPlanError(f"{self.kind}: hold_ms must be in [0, 10000], got {self.hold_ms!r}")
 
@@ -478,7 +481,9 @@ class FaultPlan:
         return sorted(times)
 
     def _state_at(self, board: Board, t_ms: float, base: FaultState | None = None) -> FaultState:
-        state = FaultState() if base is None else FaultState(ambient_lux=base.ambient_lux, noise_mv=base.noise_mv)
+        state = FaultState()
+        if base is not None:
+            state.ambient_lux, state.noise_mv = base.ambient_lux, base.noise_mv
         for f in sorted(self.faults, key=lambda f: f.at_ms):
             if f.at_ms <= t_ms and (f.until_ms is None or t_ms < f.until_ms):
                 f.impose(state, board)
@@ -527,7 +532,8 @@ def _setter(bench: Bench, board: Board, state: FaultState, groups: set[str]) -> 
 
 # --------------------------------------------------------------------------- hypothesis strategies
 
-def faults(board: Board, kind: str, at_ms: st.SearchStrategy[float] | None = None) -> st.SearchStrategy[Fault]:
+def faults(board: Board, kind: str,
+           at_ms: st.SearchStrategy[float] | None = None) -> st.SearchStrategy[Fault]:
     """Faults of one kind with parameters drawn over what the board allows (at_ms: when it starts,
     default at once)."""
     m, robot = board.matrix, board.robot
@@ -542,7 +548,8 @@ def faults(board: Board, kind: str, at_ms: st.SearchStrategy[float] | None = Non
         "robot-reset": lambda: st.builds(RobotReset, when, cause=st.sampled_from(RESET_CAUSES),
                                          hold_ms=st.sampled_from((0.0, 1.0, 20.0, 100.0))),
         "ambient-step": lambda: st.builds(AmbientStep, when, lux=st.floats(0.0, 20.0)),
-        "flicker": lambda: st.builds(Flicker, when, mains_hz=st.sampled_from(MAINS_HZ), depth=st.floats(0.0, 1.0)),
+        "flicker": lambda: st.builds(Flicker, when, mains_hz=st.sampled_from(MAINS_HZ),
+                                     depth=st.floats(0.0, 1.0)),
         "ldr-noise": lambda: st.builds(LdrNoise, when, mv=st.floats(0.0, 40.0)),
         "ldr-dead": lambda: st.builds(LdrDead, when, sensor=st.integers(0, robot.sensor_count - 1)),
         "ldr-stuck": lambda: st.builds(LdrStuck, when, sensor=st.integers(0, robot.sensor_count - 1),
@@ -550,7 +557,8 @@ def faults(board: Board, kind: str, at_ms: st.SearchStrategy[float] | None = Non
         "latch-stuck": lambda: st.builds(LatchStuck, when, latch=st.integers(0, len(m.latches) - 1),
                                          bit=st.integers(0, LATCH_BITS - 1), level=st.integers(0, 1)),
         "column-dead": lambda: st.builds(ColumnDead, when, output=st.integers(0, m.decoder_phases - 1)),
-        "led-dead": lambda: st.builds(LedDead, when, row=st.integers(0, m.rows - 1), col=st.integers(0, m.cols - 1)),
+        "led-dead": lambda: st.builds(LedDead, when, row=st.integers(0, m.rows - 1),
+                                      col=st.integers(0, m.cols - 1)),
     }
     if kind not in draws:
         raise ValueError(f"no fault kind {kind!r} (kinds: {', '.join(KINDS)})")

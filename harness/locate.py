@@ -20,6 +20,7 @@ DEFAULT_ESTIMATOR = "rigid-fit"
 PAPER_ESTIMATOR = "circle3"  # the paper's own pipeline: LOC paper without an estimator
 
 CHECK_FRAMES = 2  # firmware/scanner/check.h: after every search, the whole floor lit, then dark
+VERIFY_MAX_ITEMS = 32  # firmware/scanner/verify.h: LEDs tested by LOC VERIFY, one frame each at most
 US_PER_S = 1e6
 MS_PER_S = 1e3
 OK = "ok"
@@ -41,13 +42,16 @@ def worst_case_frames(strategy: str, rows: int, cols: int) -> int:
     raise ValueError(f"unknown strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
 
 
-def answer_budget_s(board: Board, strategy: str, frame_hold_s: float) -> float:
+def answer_budget_s(board: Board, strategy: str, frame_hold_s: float, verify: bool = False) -> float:
     """The longest a LOC may take on this board: every frame held, one refresh to show it, and its
-    sample exchange at the radio's full retry budget; plus the host reply budget for the rest."""
+    sample exchange at the radio's full retry budget; plus the host reply budget for the rest. With
+    VERIFY, its frames (held longer: at most twice the frame hold, verify.h) and the settling after."""
     frames = worst_case_frames(strategy, board.matrix.rows, board.matrix.cols) + CHECK_FRAMES
     refresh_s = 1 / board.matrix.refresh_hz
     exchange_s = board.radio.request_attempts * board.radio.reply_timeout_ms / MS_PER_S
-    return frames * (frame_hold_s + refresh_s + exchange_s) + board.timing.host_reply_budget_ms / MS_PER_S
+    verify_s = (VERIFY_MAX_ITEMS + 1) * (2 * frame_hold_s + refresh_s + exchange_s) if verify else 0.0
+    return (frames * (frame_hold_s + refresh_s + exchange_s) + verify_s
+            + board.timing.host_reply_budget_ms / MS_PER_S)
 
 
 @dataclass(frozen=True)
@@ -81,11 +85,13 @@ class Sensor:
 class Finding:
     """What the check frames revealed about one LDR (an ``FLT`` line, firmware/scanner/check.h):
     ``blind`` (over the floor, it did not see the floor lit), ``stuck`` (it reads the same lit and
-    dark), ``stray-light`` (it saw light with the floor dark: an LED that stays on)."""
+    dark), ``stray-light`` (it saw light with the floor dark: an LED that stays on); with VERIFY,
+    ``dark-led`` (an LED near the LDR did not light, firmware/scanner/verify.h)."""
 
     index: int
     kind: str
     point: tuple[float, float] | None  # where the fix puts the LDR (pitches), when there is a fix
+    led: tuple[int, int] | None = None  # dark-led: (row, col)
 
 
 @dataclass(frozen=True)
@@ -112,6 +118,8 @@ class Fix:
     checks: tuple[int, int] | None = None  # the LDRs' bits in the check frames: floor lit, floor dark
     faults: int = 0  # bit k: the check frames found LDR k untrustworthy (its point was not used)
     findings: tuple[Finding, ...] = ()
+    verify: tuple[int, int, int] | None = None  # VERIFY: LEDs tested, found dark, left untested
+    verify_us: int | None = None
     terminal: str = ""
 
     @property
@@ -142,7 +150,8 @@ def _sensor(line: str) -> Sensor:
 def _finding(line: str) -> Finding:
     f = _fields(line)
     point = (float(f["x"]), float(f["y"])) if "x" in f else None
-    return Finding(int(f["i"]), f["kind"], point)
+    led = tuple(int(v) for v in f["led"].split(",")) if "led" in f else None
+    return Finding(int(f["i"]), f["kind"], point, led)  # type: ignore[arg-type]
 
 
 def parse_fix(reply: Reply, strategy: str, estimator: str) -> Fix:
@@ -167,14 +176,16 @@ def parse_fix(reply: Reply, strategy: str, estimator: str) -> Fix:
             scan_us=int(f["t_us"]), hold_us=int(f["hold_us"]), show_us=int(f["show_us"]),
             radio_us=int(f["radio_us"]), used=int(f["used"], 16), point_rule=f["pt"],
             checks=tuple(int(v, 16) for v in f["checks"].split(",", 1)),  # type: ignore[arg-type]
-            faults=int(f["faults"], 16), findings=findings, terminal=reply.terminal)
+            faults=int(f["faults"], 16), findings=findings,
+            verify=tuple(int(v) for v in f["verify"].split(",")) if "verify" in f else None,  # type: ignore[arg-type]
+            verify_us=int(f["verify_us"]) if "verify_us" in f else None, terminal=reply.terminal)
     except (KeyError, ValueError) as exc:
         raise ProtocolError(f"malformed OK LOC line ({exc}): {reply.terminal}") from None
 
 
 def locate(client: ScannerClient, board: Board, strategy: str = DEFAULT_STRATEGY,
            estimator: str | None = None,
-           trace: bool = False, frame_hold_s: float | None = None) -> Fix:
+           trace: bool = False, frame_hold_s: float | None = None, verify: bool = False) -> Fix:
     """One fix. The wait is bounded by :func:`answer_budget_s` (frame_hold_s: the scanner's frame hold,
     default the board model's, :func:`ledloc.reference.optics.Model.frame_hold_s`)."""
     if strategy not in STRATEGIES:
@@ -185,6 +196,7 @@ def locate(client: ScannerClient, board: Board, strategy: str = DEFAULT_STRATEGY
         from .reference.optics import Model
 
         frame_hold_s = Model.from_board(board).frame_hold_s()
-    words = ["LOC", strategy] + ([estimator] if estimator else []) + (["TRACE"] if trace else [])
-    reply = client.command(" ".join(words), timeout=answer_budget_s(board, strategy, frame_hold_s))
+    words = (["LOC", strategy] + ([estimator] if estimator else []) + (["TRACE"] if trace else [])
+             + (["VERIFY"] if verify else []))
+    reply = client.command(" ".join(words), timeout=answer_budget_s(board, strategy, frame_hold_s, verify))
     return parse_fix(reply, strategy, estimator or default_estimator(strategy))

@@ -36,8 +36,11 @@ typedef enum {
 } check_frame_t;
 
 /* A stuck LDR reads the same with the whole floor lit and dark: within this many ADC counts (the
- * robot's raw level is a mean of conversions; sensor noise of 40 mV sigma is ~8 counts on one). */
-#define CHECK_STILL_COUNTS 24u
+ * robot's level is a rounded mean of conversions: one count of rounding, one of quantization, one
+ * spare). Any light that reaches a working LDR changes it by more: even under an LED that stays on,
+ * where the reading sits near the rail and the whole floor adds a few counts only (G(E) ~ E^gamma
+ * flattens), it moved 5-7 counts in the cases that showed it. */
+#define CHECK_STILL_COUNTS 3u
 
 /* What the robot reported for each check frame. */
 typedef struct {
@@ -46,7 +49,8 @@ typedef struct {
 } check_readings_t;
 
 typedef struct {
-    uint8_t blind;    /* bit k: LDR k, over the floor, did not see the whole floor lit (dead LDR) */
+    uint8_t blind;    /* bit k: LDR k, over the floor, did not see the whole floor lit (a dead LDR, or
+                       * dark LEDs all around it: LOC VERIFY tells which, verify.h) */
     uint8_t stuck;    /* bit k: LDR k saw light with the floor dark and reads the same lit (stuck LDR) */
     uint8_t stray;    /* bit k: LDR k saw light with the floor dark: an LED that stays on */
     bool ambient;     /* every LDR that responds saw light with the floor dark: recalibrate */

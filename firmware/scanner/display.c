@@ -209,14 +209,24 @@ static uint8_t address_byte(uint8_t phase)
     return byte;
 }
 
-static void buf_fill(display_buf_t *buf, const frame_t *frame)
+/* Every tick's bytes: each phase in turn, or (held < DISPLAY_PHASES) that one phase in every tick. */
+static void buf_fill(display_buf_t *buf, const frame_t *frame, uint8_t held)
 {
     uint8_t *q = &buf->bus[0][0][0];
-    for (uint8_t phase = 0; phase < DISPLAY_PHASES; phase++) {
+    for (uint8_t tick = 0; tick < DISPLAY_PHASES; tick++) {
+        uint8_t phase = held < DISPLAY_PHASES ? held : tick;
         for (uint8_t k = 0; k < DISPLAY_LATCHES; k++)
             q = bus_store(q, latch_byte(frame, k, phase));
         q = bus_store(q, address_byte(phase));
     }
+}
+
+uint8_t display_phase_of_column(uint8_t col)
+{
+    for (uint8_t i = 0; i < sizeof column_offsets; i++)
+        if (col >= column_offsets[i] && col - column_offsets[i] < DISPLAY_PHASES)
+            return (uint8_t)(col - column_offsets[i]);
+    return DISPLAY_ALL_PHASES; /* no decoder output sinks it (the board loader refuses that) */
 }
 
 /* ---------------------------------------------------------------- double buffer and the tick */
@@ -290,7 +300,7 @@ void display_init(void)
 
     frame_t off;
     frame_clear(&off);
-    buf_fill(&bufs[0], &off);
+    buf_fill(&bufs[0], &off, DISPLAY_ALL_PHASES);
     isr_shown = 0;
     swap_pending = false;
     for (uint8_t i = 0; i < REFRESH_COUNTER_BYTES; i++)
@@ -303,6 +313,11 @@ void display_init(void)
 
 void display_show(const frame_t *frame)
 {
+    display_show_held(frame, DISPLAY_ALL_PHASES);
+}
+
+void display_show_held(const frame_t *frame, uint8_t phase)
+{
     uint8_t back;
     /* Withdraw a queued frame (if the interrupt has not taken it yet) and take the buffer it is
      * not reading; from here until swap_pending is set again the interrupt never touches it. */
@@ -310,7 +325,7 @@ void display_show(const frame_t *frame)
         swap_pending = false;
         back = (uint8_t)(isr_shown ^ 1u);
     }
-    buf_fill(&bufs[back], frame);
+    buf_fill(&bufs[back], frame, phase);
     DISPLAY_BARRIER();
     swap_pending = true;
 }

@@ -58,6 +58,13 @@ void display_init(void);
 /* Queue a frame: it is on display from the next refresh (phase 0) on. Takes ~0.5 ms of CPU
  * (the per-phase bus bytes are computed here, not in the interrupt). */
 void display_show(const frame_t *frame);
+/* As display_show, but the decoder stays on `phase` in every tick (DISPLAY_ALL_PHASES: multiplex as
+ * usual): the frame's LEDs in that phase's columns are lit all the time, the others never. A latch
+ * then carries its (at most 8) LEDs continuously: the same current per output as multiplexed. */
+#define DISPLAY_ALL_PHASES 0xFFu
+void display_show_held(const frame_t *frame, uint8_t phase);
+/* The decoder phase (output Y) whose column sink serves column col. */
+uint8_t display_phase_of_column(uint8_t col);
 /* True while a queued frame has not reached the display yet. */
 bool display_pending(void);
 /* Sleep (idle) until the queued frame is on display: at most one refresh period. Returns at once

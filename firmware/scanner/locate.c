@@ -12,6 +12,7 @@
 #include "radio_commands.h"
 #include "radio_time.h"
 #include "search.h"
+#include "verify.h"
 
 #include <math.h>
 #include <stdbool.h>
@@ -60,6 +61,7 @@ typedef struct {
     uint8_t strategy;  /* search_strategy_t */
     uint8_t estimator; /* locate_estimator_t */
     bool trace;
+    bool verify;       /* test the LEDs around the fix (verify.h) */
 } locate_request_t;
 
 typedef struct {
@@ -68,8 +70,10 @@ typedef struct {
     uint16_t retries;
 } locate_cost_t;
 
-/* The search state is large (search.h: ~160 bytes on 16x16): kept off the stack. */
+/* The search and verification states are large (search.h: ~160 bytes on 16x16, verify.h ~170):
+ * kept off the stack. */
 static search_t search;
+static verify_t verify;
 
 /* Index of token in a PROGMEM name table, or -1. */
 static int8_t lookup(const char *token, const char *const *table_P, uint8_t count)
@@ -87,6 +91,7 @@ static bool parse(hostproto_args_t *args, locate_request_t *req)
     req->strategy = LOCATE_DEFAULT_STRATEGY;
     req->estimator = LOCATE_RIGID_FIT;
     req->trace = false;
+    req->verify = false;
     for (const char *token; (token = hostproto_next_token(args)) != NULL;) {
         int8_t s = lookup(token, strategy_names, SEARCH_STRATEGY_COUNT);
         int8_t e = lookup(token, estimator_names, LOCATE_ESTIMATOR_COUNT);
@@ -98,6 +103,8 @@ static bool parse(hostproto_args_t *args, locate_request_t *req)
             have_estimator = true;
         } else if (strcmp_P(token, PSTR("TRACE")) == 0 && !req->trace) {
             req->trace = true;
+        } else if (strcmp_P(token, PSTR("VERIFY")) == 0 && !req->verify) {
+            req->verify = true;
         } else {
             if (s >= 0 || e >= 0)
                 hostproto_error("ARG", "repeated");
@@ -160,20 +167,29 @@ static void blank_floor(void)
     display_sync();
 }
 
+/* How a frame is shown: the decoder phase held (DISPLAY_ALL_PHASES: multiplexed) and the hold. */
+typedef struct {
+    uint8_t phase;
+    uint32_t hold_us;
+} locate_showing_t;
+
+static const locate_showing_t multiplexed = { DISPLAY_ALL_PHASES, FRAME_HOLD_US };
+
 /* Show a pattern, hold it for the LDRs to settle, and sample the robot; false after sending
- * ERR RADIO (the floor blanked). *frame gets the frame's number; line (or NULL) goes out while the
- * frame is held (the previous frame's trace). */
-static bool show_and_sample(const frame_t *pattern, radio_stopwatch_t *sw, locate_cost_t *cost,
-                            radio_reply_t *reply, uint16_t *frame, void (*during_hold)(void))
+ * ERR RADIO (the floor blanked). *frame gets the frame's number; during_hold (or NULL) runs while
+ * the frame is held (the previous frame's trace goes out). */
+static bool show_and_sample(const frame_t *pattern, locate_showing_t how, radio_stopwatch_t *sw,
+                            locate_cost_t *cost, radio_reply_t *reply, uint16_t *frame,
+                            void (*during_hold)(void))
 {
     uint32_t shown_at = radio_stopwatch_us(sw);
-    display_show(pattern);
+    display_show_held(pattern, how.phase);
     display_sync();
     *frame = radio_cmd_frame_shown();
     uint32_t held_from = radio_stopwatch_us(sw);
     if (during_hold)
         during_hold();
-    radio_stopwatch_wait_until(sw, held_from + FRAME_HOLD_US);
+    radio_stopwatch_wait_until(sw, held_from + how.hold_us);
     cost->show_us += radio_stopwatch_us(sw) - shown_at;
 
     radio_outcome_t outcome = radio_sample(*frame, reply);
@@ -213,7 +229,7 @@ static bool scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost
 
     search_begin(&search, (search_strategy_t)req->strategy);
     while (search_next_frame(&search, &pattern)) {
-        if (!show_and_sample(&pattern, sw, cost, &reply, &frame, put_traced))
+        if (!show_and_sample(&pattern, multiplexed, sw, cost, &reply, &frame, put_traced))
             return false;
         search_feed(&search, reply.lit_bits, reply.raw);
         if (req->trace) {
@@ -225,7 +241,7 @@ static bool scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost
     }
     for (uint8_t c = 0; c < CHECK_FRAMES; c++) {
         check_pattern((check_frame_t)c, &pattern);
-        if (!show_and_sample(&pattern, sw, cost, &reply, &frame, put_traced))
+        if (!show_and_sample(&pattern, multiplexed, sw, cost, &reply, &frame, put_traced))
             return false;
         checks->lit[c] = reply.lit_bits;
         memcpy(checks->raw[c], reply.raw, sizeof checks->raw[c]);
@@ -257,6 +273,50 @@ static void put_sensors(const search_result_t *res, const est_input_t *in)
             hostproto_put_lit(" y=");
             put_fixed(in->p[k].y, LOCATE_MILLI);
         }
+        hostproto_end();
+    }
+}
+
+/* Test the LEDs around the fix (verify.h); false after sending ERR RADIO. The floor is left dark
+ * long enough for every LDR to settle from full-duty light, so the next command starts as after a
+ * multiplexed frame. */
+static bool verify_leds(const est_result_t *fix, const est_ring_t *ring, uint8_t skip, radio_stopwatch_t *sw,
+                        locate_cost_t *cost)
+{
+    frame_t pattern;
+    radio_reply_t reply;
+    uint16_t frame;
+    locate_showing_t held = { 0, VERIFY_HOLD_US };
+    locate_cost_t own = { 0, 0, 0 }; /* show_us and radio_us stay the scan's; verify_us is the total */
+    verify_plan(&verify, fix, ring, search_result(&search), skip);
+    while (verify_next(&verify, &pattern, &held.phase)) {
+        bool sampled = show_and_sample(&pattern, held, sw, &own, &reply, &frame, NULL);
+        cost->retries = (uint16_t)(cost->retries + own.retries);
+        own.retries = 0;
+        if (!sampled)
+            return false;
+        verify_feed(&verify, reply.lit_bits);
+    }
+    blank_floor();
+    radio_stopwatch_wait_until(sw, radio_stopwatch_us(sw) + VERIFY_HOLD_US);
+    return true;
+}
+
+/* The LEDs found dark by LDRs known to work (a blind LDR that saw none of its test LEDs is dead: its
+ * LEDs' darkness says nothing). */
+static void put_dark_leds(uint8_t blind)
+{
+    for (uint8_t i = 0; i < verify.n; i++) {
+        const verify_item_t *it = &verify.item[i];
+        if (it->state != VERIFY_DARK || (blind & (1u << it->owner)))
+            continue;
+        hostproto_begin();
+        hostproto_put_lit("FLT i=");
+        hostproto_put_u32(it->owner);
+        hostproto_put_lit(" kind=dark-led led=");
+        hostproto_put_u32(it->led / FRAME_COLS);
+        hostproto_put_char(',');
+        hostproto_put_u32(it->led % FRAME_COLS);
         hostproto_end();
     }
 }
@@ -338,9 +398,18 @@ void locate_cmd(hostproto_args_t *args)
         }
     }
     uint32_t t_us = radio_stopwatch_us(&sw);
+    bool verified = req.verify && status == EST_OK && fix.has_heading && !findings.ambient && !findings.stray;
+    /* Blind LDRs are verified too: one that sees a test LED works, and the LEDs around it are dark. */
+    if (verified && !verify_leds(&fix, &ring, (uint8_t)(findings.stuck | findings.stray), &sw, &cost))
+        return;
+    if (verified)
+        findings.blind &= (uint8_t)~verify_seeing(&verify);
+    uint32_t verify_us = radio_stopwatch_us(&sw) - t_us;
 
     put_sensors(res, &in);
     put_findings(&findings, status == EST_OK && fix.has_heading ? &fix : NULL, &ring);
+    if (verified)
+        put_dark_leds(findings.blind);
     if (findings.ambient) {
         hostproto_error_P(PSTR("AMBIENT"), PSTR("changed-since-calibration"));
         return;
@@ -395,5 +464,15 @@ void locate_cmd(hostproto_args_t *args)
     hostproto_put_u32(cost.show_us);
     hostproto_put_lit(" radio_us=");
     hostproto_put_u32(cost.radio_us);
+    if (verified) {
+        hostproto_put_lit(" verify=");
+        hostproto_put_u32(verify.n);
+        hostproto_put_char(',');
+        hostproto_put_u32(verify_dark_count(&verify, findings.blind));
+        hostproto_put_char(',');
+        hostproto_put_u32(verify.untested);
+        hostproto_put_lit(" verify_us=");
+        hostproto_put_u32(verify_us);
+    }
     hostproto_end();
 }

@@ -1,0 +1,112 @@
+/*
+ * verify.h — LED verification (LOC ... VERIFY): are the LEDs around the robot alive?
+ *
+ * A search cannot tell a dead LED (an open LED, a dead column transistor, a 74HC574 output stuck
+ * LOW) from an LED out of an LDR's reach: the LDR sees the LEDs around the dead one and the decode
+ * shifts a little, silently. Verification lights, after a fix, every LED within VERIFY_JUDGE_PITCH of
+ * each LDR's fitted place alone in its decoder phase, held at full duty (display_show_held: the
+ * decoder stays on that phase, so the LED gives eight times the light of a multiplexed frame).
+ * At full duty an LED closer than VERIFY_SURE_FULL_PITCH is seen for sure (its conductance step
+ * reaches the decision band's upper edge, the same edge frame_hold.h uses); the fitted place is
+ * within VERIFY_FIT_ERROR_PITCH of the LDR, so an LED within VERIFY_JUDGE_PITCH of it that its LDR
+ * does not see is dark: reported, not guessed. Frames light several LEDs at once, one per LDR, in one
+ * phase, each at least VERIFY_APART_PITCH from every other LDR lit for (beyond the full-duty reach,
+ * where an LED adds less than the band's lower edge), so no LDR sees another's LED.
+ *
+ * All constants are computed at compile time from the board's optics and LDR model (ldr_model.h),
+ * like the frame hold; the fit error allowance is measured: 1600 LDR places of 200 random rev-a
+ * fixes (gray + rigid fit) were within 0.217 pitch of the LDRs (p99 0.20).
+ *
+ * The plan is a pure state machine like search.h: verify_plan(), then
+ *     while (verify_next(&v, &pattern, &phase)) { show held, sample; verify_feed(&v, lit_bits); }
+ * and the items' states say which LEDs are dark.
+ */
+#ifndef LEDLOC_SCANNER_VERIFY_H
+#define LEDLOC_SCANNER_VERIFY_H
+
+#include "estimate.h"
+#include "frame.h"
+#include "frame_hold.h"
+#include "ldr_model.h"
+#include "search.h"
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#if !defined(BOARD_OPTICS_LED_HALF_ANGLE_DEG)
+#error "scanner: the board must give optics led_half_angle_deg"
+#endif
+
+/* ---------------------------------------------------------------- reach at full duty, compile time */
+/* Beam: I(theta) = I0 cos^m(theta), m = -ln 2 / ln cos(half angle); at lateral r and height h,
+ * E = I0 h^(m+1) / d^(m+3), d^2 = r^2 + h^2 (the emulator's LDR part and parts-notes.md). */
+#define VERIFY_M (-__builtin_log(2.0) / __builtin_log(__builtin_cos(BOARD_OPTICS_LED_HALF_ANGLE_DEG * 3.14159265358979 / 180.0)))
+#define VERIFY_H_M (BOARD_ROBOT_SENSOR_HEIGHT_MM / FRAME_HOLD_MM_PER_M)
+/* The illuminance (LED alone, on all the time) whose steady conductance is g: G(E) inverted. */
+#define VERIFY_LUX_FOR_G(g) \
+    (LDR_LUX_OF_R10 * __builtin_pow(BOARD_LDR_R10_OHM * ((g) - 1.0 / BOARD_LDR_R_DARK_OHM), 1.0 / BOARD_LDR_GAMMA) \
+     - BOARD_OPTICS_AMBIENT_LUX)
+/* The lateral offset (pitches) at which one LED on all the time gives the conductance g. */
+#define VERIFY_REACH_FOR_G(g)                                                                    \
+    (__builtin_sqrt(__builtin_pow(BOARD_OPTICS_LED_INTENSITY_CD * __builtin_pow(VERIFY_H_M, VERIFY_M + 1.0) \
+                                      / VERIFY_LUX_FOR_G(g), 2.0 / (VERIFY_M + 3.0))                     \
+                    - VERIFY_H_M * VERIFY_H_M)                                                   \
+     * FRAME_HOLD_MM_PER_M / BOARD_MATRIX_PITCH_MM)
+#define VERIFY_SURE_FULL_PITCH  VERIFY_REACH_FOR_G(FRAME_HOLD_G_HI) /* seen for sure within */
+#define VERIFY_REACH_FULL_PITCH VERIFY_REACH_FOR_G(FRAME_HOLD_G_LO) /* never seen beyond */
+#define VERIFY_FIT_ERROR_PITCH  0.25
+#define VERIFY_JUDGE_PITCH ((float)(VERIFY_SURE_FULL_PITCH - VERIFY_FIT_ERROR_PITCH))
+#define VERIFY_APART_PITCH ((float)(VERIFY_REACH_FULL_PITCH + VERIFY_FIT_ERROR_PITCH))
+
+/* A verification frame's hold: an LDR must rise past the threshold under an LED it sees for sure at
+ * full duty (tau_rise towards at least the band's upper edge) and fall below it from the brightest
+ * full-duty light (an LED right under it) when its LED is dark (tau_decay towards at most the lower
+ * edge): ldr_model.h's model, as frame_hold.h does for multiplexed frames. */
+#define VERIFY_G_MAX LDR_MODEL_G(BOARD_OPTICS_AMBIENT_LUX + FRAME_HOLD_MAX_ON_LUX)
+#define VERIFY_RISE_MS \
+    (BOARD_LDR_TAU_RISE_MS * __builtin_log((FRAME_HOLD_G_HI - LDR_G_OFF) / (FRAME_HOLD_G_HI - LDR_G_THRESHOLD)))
+#define VERIFY_FALL_MS \
+    (BOARD_LDR_TAU_DECAY_MS * __builtin_log((VERIFY_G_MAX - FRAME_HOLD_G_LO) / (LDR_G_THRESHOLD - FRAME_HOLD_G_LO)))
+enum { VERIFY_HOLD_MS = (int)(VERIFY_RISE_MS > VERIFY_FALL_MS ? VERIFY_RISE_MS : VERIFY_FALL_MS) + 1 };
+#define VERIFY_HOLD_US ((unsigned long)VERIFY_HOLD_MS * 1000UL)
+
+_Static_assert(VERIFY_JUDGE_PITCH > 0.5f, "verify: the board's full-duty reach leaves no LED to judge");
+_Static_assert(VERIFY_HOLD_MS >= 1 && VERIFY_HOLD_MS <= 2000, "verify: hold outside 1..2000 ms");
+
+/* ---------------------------------------------------------------- the plan */
+#define VERIFY_MAX_ITEMS 32 /* LEDs tested per fix: ~2 per LDR; more are left untested (counted) */
+
+typedef enum {
+    VERIFY_PENDING = 0,
+    VERIFY_SEEN,
+    VERIFY_DARK,
+} verify_state_t;
+
+typedef struct {
+    uint16_t led;  /* r * cols + c */
+    uint8_t owner; /* the LDR that must see it */
+    uint8_t state; /* verify_state_t */
+} verify_item_t;
+
+typedef struct {
+    uint8_t n;                 /* items */
+    uint8_t untested;          /* LEDs that did not fit in item[] */
+    uint32_t lit;              /* bit i: item i is lit in the current frame */
+    verify_item_t item[VERIFY_MAX_ITEMS];
+    geo_vec_t at[SEARCH_SENSORS]; /* the LDRs' fitted places */
+} verify_t;
+
+/* The LEDs to test around a fix with a heading: every LED within VERIFY_JUDGE_PITCH of an LDR not in
+ * skip, but the one LED an LDR decoded alone (FOUND: it saw it, so it is alive). */
+void verify_plan(verify_t *v, const est_result_t *fix, const est_ring_t *ring, const search_result_t *res,
+                 uint8_t skip);
+/* The next frame: the LEDs to light and the decoder phase to hold; false when every item is done. */
+bool verify_next(verify_t *v, frame_t *pattern, uint8_t *phase);
+/* The robot's bits for that frame. */
+void verify_feed(verify_t *v, uint8_t lit_bits);
+/* Items found dark by LDRs not in `except`. */
+uint8_t verify_dark_count(const verify_t *v, uint8_t except);
+/* Bit k: LDR k saw one of its test LEDs (so it works). */
+uint8_t verify_seeing(const verify_t *v);
+
+#endif
