@@ -251,6 +251,21 @@ class Bench:
         port, bit = _split_pin(pin)
         return self._check(self._lib.lle_board_pin(self._h, self.index(board), port, bit))
 
+    def reset_board(self, board: str, cause: str = "external", hold: float = 0.0) -> None:
+        """Reset the board's MCU now (its own present): held in reset for `hold` simulated seconds
+        (nothing executes, its pins float), then it starts from the reset vector with MCUSR showing
+        the cause: "power-on" (PORF), "external" (EXTRF), "brown-out" (BORF) or "watchdog" (WDRF).
+        The parts on the board keep their state."""
+        if cause not in emu.RESET_CAUSES:
+            raise ValueError(f"unknown reset cause {cause!r} (known: {', '.join(emu.RESET_CAUSES)})")
+        if not hold >= 0.0:
+            raise ValueError(f"hold must be a duration >= 0 s, not {hold!r}")
+        self._check(self._lib.lle_board_reset(self._h, self.index(board), emu.RESET_CAUSES[cause], to_ns(hold)))
+
+    def resets(self, board: str) -> int:
+        """MCU resets of the board since the bench was made (requested ones and the watchdog's)."""
+        return self._check(self._lib.lle_board_resets(self._h, self.index(board)))
+
     # -- UART ------------------------------------------------------------------------------------
     def uart_write(self, board: str, data: bytes) -> None:
         self._check(self._lib.lle_uart_write(self._h, self.index(board), data, len(data)))

@@ -35,6 +35,9 @@ LLE_ERR_SYS = -6
 LLE_ERR_SIMAVR = -7
 LLE_ERR_STRICT = -8
 
+# enum lle_reset_cause, by the names the harness uses.
+RESET_CAUSES = {"power-on": 0, "external": 1, "brown-out": 2, "watchdog": 3}
+
 u8p = POINTER(c_uint8)
 u32p = POINTER(c_uint32)
 u64p = POINTER(c_uint64)
@@ -66,6 +69,8 @@ _SIGNATURES: dict[str, tuple[object, list[object]]] = {
     "lle_board_slices": (c_uint64, [c_void_p, c_int]),
     "lle_board_steps": (c_uint64, [c_void_p, c_int]),
     "lle_board_pin": (c_int, [c_void_p, c_int, c_char, c_int]),
+    "lle_board_reset": (c_int, [c_void_p, c_int, c_int, c_uint64]),
+    "lle_board_resets": (c_int64, [c_void_p, c_int]),
     "lle_uart_set_baud": (c_int, [c_void_p, c_int, c_uint32]),
     "lle_uart_write": (c_int, [c_void_p, c_int, c_char_p, c_size_t]),
     "lle_uart_read": (c_size_t, [c_void_p, c_int, c_char_p, c_size_t]),

@@ -84,6 +84,20 @@ uint64_t lle_board_steps(const lle_bench_t *bench, int board);
 /* Current level of a pin as the board drives it (port 'B'.., bit 0..7), or a negative error. */
 int lle_board_pin(const lle_bench_t *bench, int board, char port, int bit);
 
+/* --- resetting a board's MCU (src/reset.c; ATmega328P datasheet §10 "System Control and Reset") -- */
+enum lle_reset_cause {
+	LLE_RESET_POWER_ON = 0, /* MCUSR = PORF only */
+	LLE_RESET_EXTERNAL,     /* the RESET pin: EXTRF (earlier flags stay set) */
+	LLE_RESET_BROWN_OUT,    /* BORF */
+	LLE_RESET_WATCHDOG,     /* WDRF; the watchdog stays on at its shortest timeout (§11.9.2) */
+};
+/* Reset the board's MCU at its present: held in reset for hold_ns (nothing executes, every pin no
+ * part drives floats), then it starts from the reset vector with MCUSR telling the cause. The parts
+ * on the board and the bench keep their state. Not while the bench runs. */
+int lle_board_reset(lle_bench_t *bench, int board, int cause, uint64_t hold_ns);
+/* MCU resets of the board since load (requested ones and the watchdog's), or a negative error. */
+int64_t lle_board_resets(const lle_bench_t *bench, int board);
+
 /* --- UART0 of a board, bridged to the host -------------------------------------------------- */
 /* The host line's baud rate (the default is 115200): host bytes arrive one character time apart. */
 int lle_uart_set_baud(lle_bench_t *bench, int board, uint32_t baud);

@@ -88,6 +88,11 @@ typedef struct lle_board {
 	bool failed;
 	char last_error[256];    /* the last error simavr logged for this board */
 	struct lle_gdb *gdb;     /* a debugger stub on this board (src/gdb.c), or NULL */
+	avr_run_t run;           /* simavr's run callback after load: another one is simavr's watchdog asking
+	                            for a reset (src/reset.c) */
+	uint64_t held_until_ns;  /* the MCU is held in reset until this time (0: not held) */
+	int held_cause;          /* enum lle_reset_cause of the reset being held */
+	uint64_t resets;         /* MCU resets since load (the power-up at load not counted) */
 } lle_board_t;
 
 /* src/gdb.c: called before every avr_run of a board with a stub; serves the debugger while it holds
@@ -247,6 +252,8 @@ void lle_log_append(struct lle_bench *bench, const char *board_name, const char 
 /* --- uart_bridge.c / pty_bridge.c ----------------------------------------------------------- */
 int lle_uart_attach(lle_board_t *board);
 void lle_uart_detach(lle_board_t *board);
+/* After an MCU reset: simavr's receive FIFO is empty again, so the line may send. */
+void lle_uart_reset(lle_board_t *board);
 void lle_pty_pump_all(struct lle_bench *bench);
 
 /* --- air.c ---------------------------------------------------------------------------------- */
@@ -259,6 +266,23 @@ void lle_air_free(struct lle_bench *bench);
 /* --- extint_fix.c -------------------------------------------------------------------------- */
 /* Correct simavr 1.6's INTn level polling and EIFR write-one-to-clear on this board. */
 int lle_extint_fix_install(lle_board_t *board);
+/* After an MCU reset: simavr's extint reset turns its every-cycle level polling back on. */
+void lle_extint_fix_reset(lle_board_t *board);
+
+/* --- reset.c ------------------------------------------------------------------------------- */
+/* Hook the board's I/O ports so that a pin the firmware drives again after a reset is no longer
+ * floating (called once at load). */
+int lle_reset_install(lle_board_t *board);
+/* Reset the board's MCU now with this cause (enum lle_reset_cause); parts and the bench keep their
+ * state and timers. */
+void lle_mcu_reset(lle_board_t *board, int cause);
+/* In lle_board_run_to, before each step: a pending watchdog reset or the end of a hold. Returns true
+ * when the board must not execute now (held in reset). */
+bool lle_reset_step(lle_board_t *board);
+/* While held in reset: let time pass to stop_cycle (or the release) running only cycle timers. */
+void lle_reset_hold_run(lle_board_t *board);
+/* A board held in reset acts next at its next cycle timer or its release, whichever comes first. */
+uint64_t lle_reset_held_next_ns(const lle_board_t *board);
 
 /* --- spi_fix.c ----------------------------------------------------------------------------- */
 /* Give simavr 1.6's SPI master the datasheet's byte time (8 SCK periods) on this board. */

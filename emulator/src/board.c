@@ -92,6 +92,8 @@ int lle_board_load(lle_bench_t *bench, lle_board_t *board, const char *name, con
 	rc = lle_extint_fix_install(board);
 	if (rc >= 0)
 		rc = lle_spi_fix_install(board);
+	if (rc >= 0)
+		rc = lle_reset_install(board);
 	return rc < 0 ? rc : lle_uart_attach(board);
 }
 
@@ -162,6 +164,10 @@ int lle_board_run_to(lle_board_t *board, uint64_t t_ns)
 	board->slices++;
 	int rc = LLE_OK;
 	while (avr->cycle < board->stop_cycle && rc == LLE_OK) {
+		if (lle_reset_step(board)) { /* held in reset: time passes, nothing executes */
+			lle_reset_hold_run(board);
+			continue;
+		}
 		if (board->gdb && (rc = lle_gdb_before_step(board)) != LLE_OK)
 			break;
 		board->steps++;
@@ -180,6 +186,8 @@ int lle_board_run_to(lle_board_t *board, uint64_t t_ns)
 uint64_t lle_board_next_activity_ns(const lle_board_t *board)
 {
 	const avr_t *avr = board->avr;
+	if (board->held_until_ns)
+		return lle_reset_held_next_ns(board);
 	if (avr->state != cpu_Sleeping || avr->interrupt_state != 0)
 		return lle_board_time(board);
 	const avr_cycle_timer_slot_t *slot = avr->cycle_timers.timer;

@@ -93,17 +93,27 @@ static void on_flag_write(avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param
 	}
 }
 
+/* EIMSK is 0 after a reset (§13.2.2): no INTn is polled until the firmware enables one. simavr's
+ * extint reset turns the polling of every INTn back on, so this runs after every reset too. */
+void lle_extint_fix_reset(lle_board_t *board)
+{
+	avr_extint_t *x = find_extint(board->avr);
+	for (int n = 0; x && n < EXTINT_COUNT; n++)
+		if (is_declared(x, n))
+			avr_extint_set_strict_lvl_trig(board->avr, (uint8_t)n, 0);
+}
+
 int lle_extint_fix_install(lle_board_t *board)
 {
 	avr_t *avr = board->avr;
 	avr_extint_t *x = find_extint(avr);
 	if (!x)
 		return LLE_OK; /* a core without INTn pins */
+	lle_extint_fix_reset(board);
 	avr_io_addr_t eimsk = 0, eicra = 0, eifr = 0;
 	for (int n = 0; n < EXTINT_COUNT; n++) {
 		if (!is_declared(x, n))
 			continue;
-		avr_extint_set_strict_lvl_trig(avr, (uint8_t)n, 0);
 		eimsk = x->eint[n].vector.enable.reg;
 		eicra = x->eint[n].isc[0].reg;
 		eifr = x->eint[n].vector.raised.reg;

@@ -150,6 +150,12 @@ int lle_uart_attach(lle_board_t *board)
 	return fix_char_time(board);
 }
 
+void lle_uart_reset(lle_board_t *board)
+{
+	board->uart.rx_ready = true;
+	kick(board);
+}
+
 void lle_uart_detach(lle_board_t *board)
 {
 	lle_uart_close_pty(board->bench, board->index);
