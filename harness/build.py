@@ -52,14 +52,18 @@ def build_emulator() -> Path:
 
 def build_firmware(board: Board, mutation: str | None = None) -> dict[str, Path]:
     """Build (if needed) the board revision's images; returns role -> ELF path. With a mutation
-    (test-only, see "mutants" in firmware/Makefile) the scanner is that deliberately broken build."""
+    (test-only, see "mutants" in firmware/Makefile) the mutated role's image is that deliberately
+    broken build (firmware/Makefile names it <role>-mutant-<mutation>.elf)."""
     out = firmware_dir(board.revision, board.path)
     extra = [f"MUTATION={mutation}"] if mutation else []
     with _build_lock():
         _make("-C", "firmware", f"BOARD={board.path}", f"BUILD_DIR={out}", f"PYTHON={sys.executable}", *extra)
     images = {role: out / f"{role}.elf" for role in IMAGES}
     if mutation:
-        images["scanner"] = out / f"scanner-mutant-{mutation}.elf"
+        mutated = [role for role in IMAGES if (out / f"{role}-mutant-{mutation}.elf").is_file()]
+        if len(mutated) != 1:
+            raise BuildError(f"make MUTATION={mutation} left {len(mutated)} mutant images in {out}, not one")
+        images[mutated[0]] = out / f"{mutated[0]}-mutant-{mutation}.elf"
     return images
 
 

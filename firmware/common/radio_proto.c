@@ -22,14 +22,16 @@
 #define OFF_SR_SENSORS (OFF_BODY + 3u)
 #define OFF_SR_LIT     (OFF_BODY + 4u)
 #define OFF_SR_RAW     (OFF_BODY + 5u)
+#define OFF_SR_RESET   (OFF_SR_RAW + 2u * RADIO_MAX_SENSORS) /* version 2 */
 /* CAL_REPLY */
 #define OFF_CR_CAL     (OFF_BODY + 0u)
 #define OFF_CR_SENSORS (OFF_BODY + 1u)
 #define OFF_CR_STEP  (OFF_BODY + 2u)
 #define OFF_CR_DARK    (OFF_BODY + 4u)
+#define OFF_CR_RESET   (OFF_CR_DARK + 2u * RADIO_MAX_SENSORS) /* version 2 */
 
-_Static_assert(RADIO_LEN_SAMPLE_REPLY == OFF_SR_RAW + 2u * RADIO_MAX_SENSORS + RADIO_CHECK_LEN, "layout");
-_Static_assert(RADIO_LEN_CAL_REPLY == OFF_CR_DARK + 2u * RADIO_MAX_SENSORS + RADIO_CHECK_LEN, "layout");
+_Static_assert(RADIO_LEN_SAMPLE_REPLY == OFF_SR_RESET + 1u + RADIO_CHECK_LEN, "layout");
+_Static_assert(RADIO_LEN_CAL_REPLY == OFF_CR_RESET + 1u + RADIO_CHECK_LEN, "layout");
 _Static_assert(RADIO_LEN_SAMPLE_REPLY <= RADIO_MAX_MESSAGE && RADIO_LEN_CAL_REPLY <= RADIO_MAX_MESSAGE,
                "a message must fit one nRF24L01+ payload (32 bytes)");
 
@@ -63,13 +65,20 @@ static uint16_t check_of(const uint8_t *sender, const uint8_t *receiver, uint8_t
     return radio_crc16(crc, buf, n);
 }
 
-static uint8_t length_of(uint8_t type)
+static bool version_known(uint8_t version)
 {
+    return version >= RADIO_PROTO_VERSION_MIN && version <= RADIO_PROTO_VERSION;
+}
+
+/* Replies of version 1 end before the reset byte. */
+static uint8_t length_of(uint8_t type, uint8_t version)
+{
+    uint8_t less = version == RADIO_PROTO_VERSION_MIN ? RADIO_LEN_V1_REPLY_LESS : 0u;
     switch (type) {
     case RADIO_MSG_SAMPLE_REQUEST: return RADIO_LEN_SAMPLE_REQUEST;
     case RADIO_MSG_CALIBRATE: return RADIO_LEN_CALIBRATE;
-    case RADIO_MSG_SAMPLE_REPLY: return RADIO_LEN_SAMPLE_REPLY;
-    case RADIO_MSG_CAL_REPLY: return RADIO_LEN_CAL_REPLY;
+    case RADIO_MSG_SAMPLE_REPLY: return (uint8_t)(RADIO_LEN_SAMPLE_REPLY - less);
+    case RADIO_MSG_CAL_REPLY: return (uint8_t)(RADIO_LEN_CAL_REPLY - less);
     default: return 0;
     }
 }
@@ -105,12 +114,13 @@ static bool body_valid(const radio_msg_t *msg)
     case RADIO_MSG_SAMPLE_REPLY: {
         const radio_sample_reply_t *r = &msg->u.sample_reply;
         return sensors_valid(r->sensors) && !(r->cal & (uint8_t)~RADIO_CAL_KNOWN)
+               && !(r->reset & (uint8_t)~RADIO_RESET_KNOWN)
                && !(r->lit & (uint8_t)~sensor_mask(r->sensors)) && levels_valid(r->raw, r->sensors);
     }
     case RADIO_MSG_CAL_REPLY: {
         const radio_cal_reply_t *r = &msg->u.cal_reply;
         return sensors_valid(r->sensors) && !(r->cal & (uint8_t)~RADIO_CAL_KNOWN)
-               && levels_valid(r->dark, r->sensors);
+               && !(r->reset & (uint8_t)~RADIO_RESET_KNOWN) && levels_valid(r->dark, r->sensors);
     }
     default:
         return false;
@@ -119,12 +129,17 @@ static bool body_valid(const radio_msg_t *msg)
 
 uint8_t radio_proto_encode(const radio_link_t *link, const radio_msg_t *msg, uint8_t *buf)
 {
-    uint8_t len = length_of(msg->type);
-    if (len == 0 || !body_valid(msg))
+    uint8_t version = msg->version ? msg->version : (uint8_t)RADIO_PROTO_VERSION;
+    uint8_t len = length_of(msg->type, version);
+    bool v2 = version != RADIO_PROTO_VERSION_MIN;
+    if (len == 0 || !version_known(version) || !body_valid(msg))
         return 0;
+    if (!v2 && ((msg->type == RADIO_MSG_SAMPLE_REPLY && msg->u.sample_reply.reset)
+                || (msg->type == RADIO_MSG_CAL_REPLY && msg->u.cal_reply.reset)))
+        return 0; /* version 1 cannot carry it */
 
     memset(buf, 0, len);
-    buf[RADIO_OFF_VERSION] = RADIO_PROTO_VERSION;
+    buf[RADIO_OFF_VERSION] = version;
     buf[RADIO_OFF_TYPE] = msg->type;
     put_u16(&buf[RADIO_OFF_SESSION], msg->session);
     put_u16(&buf[RADIO_OFF_SEQ], msg->seq);
@@ -144,6 +159,8 @@ uint8_t radio_proto_encode(const radio_link_t *link, const radio_msg_t *msg, uin
         buf[OFF_SR_LIT] = r->lit;
         for (uint8_t k = 0; k < RADIO_MAX_SENSORS; k++)
             put_u16(&buf[OFF_SR_RAW + 2u * k], r->raw[k]);
+        if (v2)
+            buf[OFF_SR_RESET] = r->reset;
         break;
     }
     case RADIO_MSG_CAL_REPLY: {
@@ -153,6 +170,8 @@ uint8_t radio_proto_encode(const radio_link_t *link, const radio_msg_t *msg, uin
         put_u16(&buf[OFF_CR_STEP], r->step);
         for (uint8_t k = 0; k < RADIO_MAX_SENSORS; k++)
             put_u16(&buf[OFF_CR_DARK + 2u * k], r->dark[k]);
+        if (v2)
+            buf[OFF_CR_RESET] = r->reset;
         break;
     }
     default:
@@ -178,9 +197,10 @@ radio_result_t radio_proto_decode(const radio_link_t *link, const uint8_t *buf, 
     msg->type = buf[RADIO_OFF_TYPE];
     msg->session = get_u16(&buf[RADIO_OFF_SESSION]);
     msg->seq = get_u16(&buf[RADIO_OFF_SEQ]);
-    if (msg->version != RADIO_PROTO_VERSION)
+    if (!version_known(msg->version))
         return RADIO_ERR_VERSION;
-    uint8_t expected = length_of(msg->type);
+    bool v2 = msg->version != RADIO_PROTO_VERSION_MIN;
+    uint8_t expected = length_of(msg->type, msg->version);
     if (expected == 0)
         return RADIO_ERR_TYPE;
     if (len != expected)
@@ -201,6 +221,7 @@ radio_result_t radio_proto_decode(const radio_link_t *link, const uint8_t *buf, 
         r->lit = buf[OFF_SR_LIT];
         for (uint8_t k = 0; k < RADIO_MAX_SENSORS; k++)
             r->raw[k] = get_u16(&buf[OFF_SR_RAW + 2u * k]);
+        r->reset = v2 ? buf[OFF_SR_RESET] : 0u;
         break;
     }
     case RADIO_MSG_CAL_REPLY: {
@@ -210,6 +231,7 @@ radio_result_t radio_proto_decode(const radio_link_t *link, const uint8_t *buf, 
         r->step = get_u16(&buf[OFF_CR_STEP]);
         for (uint8_t k = 0; k < RADIO_MAX_SENSORS; k++)
             r->dark[k] = get_u16(&buf[OFF_CR_DARK + 2u * k]);
+        r->reset = v2 ? buf[OFF_CR_RESET] : 0u;
         break;
     }
     default:

@@ -28,7 +28,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#define RADIO_PROTO_VERSION 1u
+#define RADIO_PROTO_VERSION 2u     /* what this code sends (replies: in their request's version) */
+#define RADIO_PROTO_VERSION_MIN 1u /* the oldest it still reads: v1 replies have no `reset` byte */
 #define RADIO_MAX_MESSAGE   32u /* one nRF24L01+ payload */
 #define RADIO_MAX_SENSORS   8u  /* lit bits are one byte; raw levels have 8 slots */
 #define RADIO_ADC_MAX       1023u   /* 10-bit ADC level */
@@ -49,11 +50,16 @@ typedef enum {
     RADIO_MSG_CAL_REPLY = 0x82,      /* robot -> scanner */
 } radio_msg_type_t;
 
-/* Total lengths (header + body + check). */
+/* Total lengths (header + body + check) in version 2; a version 1 reply lacks the `reset` byte. */
 #define RADIO_LEN_SAMPLE_REQUEST (RADIO_HEADER_LEN + 2u + RADIO_CHECK_LEN)                 /* 10 */
 #define RADIO_LEN_CALIBRATE      (RADIO_HEADER_LEN + 2u + RADIO_CHECK_LEN)                 /* 10 */
-#define RADIO_LEN_SAMPLE_REPLY   (RADIO_HEADER_LEN + 5u + 2u * RADIO_MAX_SENSORS + RADIO_CHECK_LEN) /* 29 */
-#define RADIO_LEN_CAL_REPLY      (RADIO_HEADER_LEN + 4u + 2u * RADIO_MAX_SENSORS + RADIO_CHECK_LEN) /* 28 */
+#define RADIO_LEN_SAMPLE_REPLY   (RADIO_HEADER_LEN + 6u + 2u * RADIO_MAX_SENSORS + RADIO_CHECK_LEN) /* 30 */
+#define RADIO_LEN_CAL_REPLY      (RADIO_HEADER_LEN + 5u + 2u * RADIO_MAX_SENSORS + RADIO_CHECK_LEN) /* 29 */
+#define RADIO_LEN_V1_REPLY_LESS  1u /* version 1 replies: 29 and 28 bytes */
+
+/* The robot's reset byte (replies, version 2): its MCUSR at its last start-up, ATmega328P §10.9.1
+ * (bit 0 PORF power-on, 1 EXTRF external, 2 BORF brown-out, 3 WDRF watchdog). 0 in a v1 reply. */
+#define RADIO_RESET_KNOWN 0x0Fu
 
 /* Calibration state byte (SAMPLE_REPLY.cal, CAL_REPLY.cal). */
 #define RADIO_CAL_CALIBRATED 0x01u /* dark references measured (CALIBRATE) since the robot's reset;
@@ -76,6 +82,7 @@ typedef struct {
     uint8_t sensors;                     /* LDRs on the robot, 1..8 */
     uint8_t lit;                         /* bit k: LDR k saw light (k < sensors) */
     uint16_t raw[RADIO_MAX_SENSORS];     /* 0..1023, RADIO_RAW_INVALID; 0 past `sensors` */
+    uint8_t reset;                       /* RADIO_RESET_KNOWN bits: the robot's last reset cause */
 } radio_sample_reply_t;
 
 typedef struct {
@@ -83,10 +90,11 @@ typedef struct {
     uint8_t sensors;
     uint16_t step;                       /* the lit step in use (Q12 of 1 / R_fixed) */
     uint16_t dark[RADIO_MAX_SENSORS];    /* dark references: 0..1023, RADIO_RAW_INVALID; 0 past `sensors` */
+    uint8_t reset;                       /* as in radio_sample_reply_t */
 } radio_cal_reply_t;
 
 typedef struct {
-    uint8_t version; /* set by decode; encode always writes RADIO_PROTO_VERSION */
+    uint8_t version; /* set by decode; encode writes it (1 or 2; 0 = RADIO_PROTO_VERSION) */
     uint8_t type;    /* radio_msg_type_t */
     uint16_t session;
     uint16_t seq;
@@ -109,7 +117,7 @@ typedef enum {
     RADIO_OK = 0,
     RADIO_ERR_LENGTH,  /* shorter than header + check, or not the length of its type */
     RADIO_ERR_CHECK,   /* integrity check failed (corrupt, or not from the paired peer) */
-    RADIO_ERR_VERSION, /* another protocol version */
+    RADIO_ERR_VERSION, /* a protocol version outside RADIO_PROTO_VERSION_MIN .. RADIO_PROTO_VERSION */
     RADIO_ERR_TYPE,    /* unknown type */
     RADIO_ERR_FIELD,   /* a field out of range (sensor count, level, padding, reserved bits) */
 } radio_result_t;

@@ -5,6 +5,7 @@
 #include "ldr.h"
 #include "nrf24.h"
 #include "radio_proto.h"
+#include "watchdog.h"
 
 #include <stdbool.h>
 #include <string.h>
@@ -44,11 +45,20 @@ nrf24_err_t link_start(void)
 static void answer(const radio_msg_t *request, radio_msg_t *reply)
 {
     memset(reply, 0, sizeof *reply);
+    reply->version = request->version; /* a version 1 scanner gets a version 1 reply */
     reply->session = request->session;
     reply->seq = request->seq;
+    uint8_t reset = request->version == RADIO_PROTO_VERSION_MIN ? 0u : watchdog_reset_flags();
 
     if (request->type == RADIO_MSG_SAMPLE_REQUEST) {
         radio_sample_reply_t *r = &reply->u.sample_reply;
+#if defined(LEDLOC_MUTATION_ROBOT_HANG) && LEDLOC_MUTATION_ROBOT_HANG
+        /* MUTANT (test-only build, robot-mutant-robot_hang.elf): a SAMPLE hangs the robot, without a
+         * watchdog kick, unless it last started from a watchdog reset. */
+        if (!(watchdog_reset_flags() & _BV(WDRF)))
+            for (;;) {
+            }
+#endif
         uint16_t raw[LDR_COUNT];
         ldr_sample(raw);
         reply->type = RADIO_MSG_SAMPLE_REPLY;
@@ -58,6 +68,7 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
         r->lit = ldr_lit_bits(raw);
         for (uint8_t k = 0; k < LDR_COUNT; k++)
             r->raw[k] = raw[k];
+        r->reset = reset;
     } else { /* RADIO_MSG_CALIBRATE */
         radio_cal_reply_t *r = &reply->u.cal_reply;
         ldr_calibrate(request->u.calibrate.step);
@@ -67,6 +78,7 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
         r->step = ldr_step();
         for (uint8_t k = 0; k < LDR_COUNT; k++)
             r->dark[k] = ldr_dark(k);
+        r->reset = reset;
     }
 }
 

@@ -12,11 +12,21 @@
  * sleeping, so nothing depends on whether the interrupt re-fires while the line is still low
  * (simavr re-fires it only with its "strict level triggering", on by default in 1.6).
  *
- * A radio that does not answer (not fitted, still in its 100 ms power-on reset, or dead) is retried
- * from power-down too: the watchdog, in interrupt mode only (no reset; §11.8, §11.9.2 WDTCSR
- * WDE = 0, WDIE = 1), wakes the robot every ROBOT_RETRY_FAST_WDP period for the first
- * ROBOT_RETRY_FAST_TRIES tries (covering the chip's power-on reset), then every ROBOT_RETRY_SLOW_WDP
- * period. Each try costs a few SPI bytes, so the robot still sleeps nearly all the time.
+ * The watchdog runs in interrupt-and-reset mode (§11.8, §11.9.2 Table 11-1: WDE = 1, WDIE = 1): its
+ * first timeout is an interrupt (the hardware clears WDIE), which wakes the robot from power-down;
+ * the main loop then kicks it and sets WDIE again before it sleeps. A robot whose main loop hangs
+ * never does, and the second timeout resets it. So an idle robot is never reset needlessly: it is
+ * woken once per period (WATCHDOG_ROBOT_IDLE_MS, 256 ms) for a few µs, a negligible cost next to
+ * its sleep. The longest legitimate stretch between two kicks is one service of the radio (an
+ * exchange: ~5 ms of ADC conversions plus one bounded transmission, NRF24_TX_TIMEOUT ~10 ms) or
+ * one bring-up (~2 ms), far below even the shortest period used (16 ms: the interrupt comes at the
+ * first timeout, the reset only at the second).
+ *
+ * The same watchdog interrupt paces what needs waiting in power-down: a radio that does not answer
+ * (not fitted, still in its 100 ms power-on reset, or dead) is retried every ROBOT_RETRY_FAST_WDP
+ * period for the first ROBOT_RETRY_FAST_TRIES tries (covering the chip's power-on reset), then every
+ * ROBOT_RETRY_SLOW_WDP period. Each try costs a few SPI bytes, so the robot still sleeps nearly all
+ * the time.
  *
  * The nRF24L01+ leaves its power-on reset 100 ms after it is powered (PS §6.1.1); SPI access before
  * that is undefined. The robot does not wait that long at boot (the MCU itself starts tens of ms
@@ -28,11 +38,11 @@
 #include "ldr.h"
 #include "link.h"
 #include "nrf24.h"
+#include "watchdog.h"
 
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <avr/sleep.h>
-#include <avr/wdt.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -158,7 +168,8 @@ ISR(INT0_vect)
     radio_irq_seen = true;
 }
 
-/* Watchdog in interrupt mode (WDE = 0): WDIE stays set after the interrupt (§11.9.2, Table 11-1). */
+/* Watchdog interrupt (interrupt-and-reset mode: the hardware has cleared WDIE, §11.9.2 Table 11-1;
+ * the main loop sets it again, or the next timeout resets the robot). */
 ISR(WDT_vect)
 {
     wdt_woke = true;
@@ -179,29 +190,21 @@ static void int0_mask(void)
     EIMSK &= (uint8_t)~_BV(INT0);
 }
 
-/* Write WDTCSR with the timed sequence (§11.9.2): WDCE and WDE set together, then the new value
- * within four cycles — two back-to-back STS with both values already in registers, interrupts off.
- * value: WDIE and WDP bits; WDE is never set (no watchdog reset). */
-static void wdt_write(uint8_t value)
+/* Kick the watchdog and arm its next interrupt `wdp` from now (interrupt-and-reset mode). */
+static void wdt_arm(uint8_t wdp)
 {
-    uint8_t sreg = SREG;
-    cli();
-    wdt_reset();
-    __asm__ __volatile__("sts %0, %1" "\n\t"
-                         "sts %0, %2" "\n\t"
-                         :
-                         : "n"(_SFR_MEM_ADDR(WDTCSR)), "r"((uint8_t)(_BV(WDCE) | _BV(WDE))), "r"(value)
-                         : "memory");
-    SREG = sreg;
+    wdt_woke = false;
+    watchdog_set((uint8_t)(_BV(WDE) | _BV(WDIE) | wdp));
 }
 
-/* Power-down until an interrupt, unless `work` (read with interrupts off) is already true. The
+/* Power-down until an interrupt, unless `work` or the watchdog's flag (read with interrupts off; a
+ * watchdog interrupt not yet handled must not be slept through, see main) is already true. The
  * instruction after SEI (here SLEEP) runs before any pending interrupt, so an interrupt arriving
  * after the check still wakes the sleep (§7.7). */
 static void sleep_unless(volatile bool *work, bool also_irq_pin)
 {
     cli();
-    if (!*work && (!also_irq_pin || gpio_read(BOARD_PIN_RADIO_IRQ))) {
+    if (!*work && !wdt_woke && (!also_irq_pin || gpio_read(BOARD_PIN_RADIO_IRQ))) {
         sleep_enable();
         sei();
         sleep_cpu();
@@ -213,9 +216,8 @@ static void sleep_unless(volatile bool *work, bool also_irq_pin)
 
 int main(void)
 {
-    /* §11.9.1: WDRF overrides WDE; clear it, then make sure the watchdog is off after any reset. */
-    MCUSR &= (uint8_t)~_BV(WDRF);
-    wdt_write(0);
+    /* MCUSR was read and cleared, and the watchdog stopped, before main (common/watchdog.c). */
+    wdt_arm(WATCHDOG_WDP(WATCHDOG_ROBOT_IDLE_N));
 
     /* nRF24L01: CSN high = no SPI transaction, CE low = standby. */
     gpio_output_high(BOARD_PIN_RADIO_CSN);
@@ -241,31 +243,31 @@ int main(void)
                 radio_up = true;
                 tries = 0;
                 stuck = 0;
-                wdt_woke = false;
-                wdt_write(recheck_pending ? (uint8_t)(_BV(WDIE) | ROBOT_POR_RECHECK_WDP) : 0u);
+                wdt_arm(recheck_pending ? ROBOT_POR_RECHECK_WDP : WATCHDOG_WDP(WATCHDOG_ROBOT_IDLE_N));
                 int0_rearm();
                 continue;
             }
-            wdt_woke = false;
-            wdt_write((uint8_t)(_BV(WDIE) | (tries < ROBOT_RETRY_FAST_TRIES ? ROBOT_RETRY_FAST_WDP
-                                                                             : ROBOT_RETRY_SLOW_WDP)));
+            wdt_arm(tries < ROBOT_RETRY_FAST_TRIES ? ROBOT_RETRY_FAST_WDP : ROBOT_RETRY_SLOW_WDP);
             if (tries < UINT8_MAX)
                 tries++;
             sleep_unless(&wdt_woke, false);
             continue;
         }
 
-        sleep_unless(&radio_irq_seen, true);
-
-        if (wdt_woke) { /* the post-power-on-reset check */
-            wdt_woke = false;
+        /* Before sleeping: a watchdog interrupt (maybe during the last service) has cleared WDIE,
+         * and sleeping without setting it again would let the next timeout reset the robot. Any
+         * interrupt ends the sleep, so one that comes after this check is handled next time round. */
+        if (wdt_woke) { /* the watchdog's period: kick it; the first one after bring-up rechecks */
+            bool recheck = recheck_pending;
             recheck_pending = false;
-            wdt_write(0);
-            if (!nrf24_alive()) {
+            wdt_arm(WATCHDOG_WDP(WATCHDOG_ROBOT_IDLE_N));
+            if (recheck && !nrf24_alive()) {
                 radio_up = false;
                 continue;
             }
         }
+
+        sleep_unless(&radio_irq_seen, true);
 
         if (radio_irq_seen || !gpio_read(BOARD_PIN_RADIO_IRQ)) {
             radio_irq_seen = false;
@@ -287,5 +289,6 @@ int main(void)
             }
             int0_rearm();
         }
+        watchdog_kick(); /* a serviced request is progress too: the count restarts */
     }
 }

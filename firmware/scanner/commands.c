@@ -4,7 +4,7 @@
  * hostproto_end, or hostproto_error).
  *
  *   ID      -> OK ID fw=<FW_VERSION> board=<revision> grid=<rows>x<cols>[ mutant=<name>]
- *   STAT    -> OK STAT lines=<n> errors=<n> resets=0 retries=<n>
+ *   STAT    -> OK STAT lines=<n> errors=<n> resets=0 retries=<n> mcusr=<HH>
  *   SHOW ALL | SHOW NONE | SHOW ROW r | SHOW COL c | SHOW RECT r0 c0 r1 c1 | SHOW BITS <hex>
  *           -> OK SHOW leds=<LEDs lit>
  *   RADIO, SAMPLE [frame], CAL [settle_ms [step]]   the radio (scanner/radio_commands.h)
@@ -14,6 +14,8 @@
  *
  * lines: non-ignored lines received since reset, this one included; errors: ERR lines sent;
  * retries: radio retries since reset (chip retransmissions + re-requests, scanner/radio.h).
+ * mcusr: the scanner's last reset cause, MCUSR as it was at start-up (ATmega328P §10.9.1: bit 0
+ * PORF power-on, 1 EXTRF external, 2 BORF brown-out, 3 WDRF watchdog; common/watchdog.h).
  * mutant=<name>: only in a test-only mutation build (firmware/Makefile MUTATION=...).
  *
  * SHOW (rows r and columns c count from 0; LED (r, c) is index r * cols + c):
@@ -44,6 +46,7 @@
 #include "radio.h"
 #include "radio_commands.h"
 #include "version.h"
+#include "watchdog.h"
 
 #include <string.h>
 
@@ -68,6 +71,9 @@ static void cmd_id(hostproto_args_t *args)
 #if defined(LEDLOC_MUTATION_GHOST) && LEDLOC_MUTATION_GHOST
     hostproto_put_lit(" mutant=ghost");
 #endif
+#if defined(LEDLOC_MUTATION_HANG) && LEDLOC_MUTATION_HANG
+    hostproto_put_lit(" mutant=hang");
+#endif
     hostproto_end();
 }
 
@@ -84,6 +90,8 @@ static void cmd_stat(hostproto_args_t *args)
     hostproto_put_lit(" resets=0");
     hostproto_put_lit(" retries=");
     hostproto_put_u32(radio_stats.retries);
+    hostproto_put_lit(" mcusr=");
+    hostproto_put_hex8(watchdog_reset_flags());
     hostproto_end();
 }
 
@@ -203,6 +211,12 @@ static void cmd_refresh(hostproto_args_t *args)
 {
     if (!hostproto_args_end(args))
         return;
+#if defined(LEDLOC_MUTATION_HANG) && LEDLOC_MUTATION_HANG
+    /* MUTANT (test-only build, scanner-mutant-hang.elf): the handler never returns and never kicks
+     * the watchdog; only the watchdog's reset gets the scanner back. */
+    for (;;) {
+    }
+#endif
     hostproto_begin_ok("REFRESH");
     hostproto_put_lit(" hz=");
     put_tenths(DISPLAY_REFRESH_HZ_X10);

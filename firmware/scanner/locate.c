@@ -10,6 +10,7 @@
 #include "radio.h"
 #include "radio_commands.h"
 #include "radio_time.h"
+#include "recalibrate.h"
 #include "search.h"
 
 #include <math.h>
@@ -159,8 +160,14 @@ static void blank_floor(void)
     display_sync();
 }
 
-/* Run the search to its end; false after sending ERR RADIO (the floor blanked). */
-static bool scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost_t *cost)
+typedef enum {
+    SCAN_DONE = 0,
+    SCAN_FAILED,      /* ERR RADIO sent */
+    SCAN_ROBOT_RESET, /* a reply says the robot lost its calibration (recalibrate.h): scan again */
+} scan_end_t;
+
+/* Run the search to its end (the floor blanked at the end, whatever it is). */
+static scan_end_t scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost_t *cost)
 {
     frame_t pattern, traced;
     uint16_t traced_frame = 0;
@@ -187,7 +194,11 @@ static bool scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost
         if (outcome != RADIO_DONE) {
             blank_floor();
             hostproto_error_P(PSTR("RADIO"), outcome == RADIO_DEAD ? PSTR("dead") : PSTR("no-reply"));
-            return false;
+            return SCAN_FAILED;
+        }
+        if (recalibrate_lost(reply.cal)) { /* its lit bits are not the calibrated decision */
+            blank_floor();
+            return SCAN_ROBOT_RESET;
         }
         search_feed(&search, reply.lit_bits, reply.raw);
         if (req->trace) {
@@ -200,7 +211,7 @@ static bool scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost
     blank_floor();
     if (trace_pending)
         put_frame_line(traced_frame, traced_bits, &traced);
-    return true;
+    return SCAN_DONE;
 }
 
 static void put_sensors(const search_result_t *res, const est_input_t *in)
@@ -252,7 +263,12 @@ void locate_cmd(hostproto_args_t *args)
     locate_cost_t cost = { 0, 0, 0 };
     radio_stopwatch_t sw;
     radio_stopwatch_start(&sw);
-    if (!scan(&req, &sw, &cost))
+    uint8_t recal = 0;
+    scan_end_t end;
+    while ((end = scan(&req, &sw, &cost)) == SCAN_ROBOT_RESET)
+        if (!recalibrate_robot(&recal))
+            return;
+    if (end != SCAN_DONE)
         return;
 
     const search_result_t *res = search_result(&search);
@@ -304,5 +320,7 @@ void locate_cmd(hostproto_args_t *args)
     hostproto_put_u32(cost.show_us);
     hostproto_put_lit(" radio_us=");
     hostproto_put_u32(cost.radio_us);
+    hostproto_put_lit(" recal=");
+    hostproto_put_u32(recal);
     hostproto_end();
 }

@@ -13,9 +13,17 @@
  *      SNS i=<k> st=<found|multiple|ambiguous> led=<r>,<c> n=<LEDs> x=<px> y=<py>   (one per LDR)
  *      OK LOC x=<x> y=<y> th=<heading|-> est=<estimator> res=<residual> frames=<n> retries=<n>
  *             t_us=<scan> strat=<strategy> pt=<led|centroid> used=<HH> hold_us=<hold> show_us=<sum>
- *             radio_us=<sum>
+ *             radio_us=<sum> recal=<n>
  *   or  ERR NOFIX <reason>       (estimate.h reasons, or search-error / search-capped)
  *       ERR RADIO no-reply|dead  (the floor is blanked; the fix is abandoned)
+ *       ERR ROBOT resets|no-reply  (recovery failed, below)
+ *
+ * Robot resets (scanner/recalibrate.h): once a calibration has succeeded, a sample reply that shows
+ * the robot uncalibrated means it has reset since. The scan so far is dropped, the robot is
+ * re-calibrated (floor dark, RECAL_SETTLE_MS, the last step) and the scan starts over; recal counts
+ * these recoveries (at most RECAL_MAX, then ERR ROBOT resets; ERR ROBOT no-reply if the robot does
+ * not answer the calibration). With recal > 0: frames counts the last scan's frames, show_us,
+ * radio_us and retries sum over every scan, and t_us includes the recoveries.
  *
  * x, y, px, py, res in LED pitches with three decimals (x along columns from LED (0, 0), y along
  * rows); th in degrees [0, 360) with two decimals, "-" for estimators without a heading. (px, py) is

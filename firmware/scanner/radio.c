@@ -5,6 +5,7 @@
 #include "nrf24.h"
 #include "radio_proto.h"
 #include "radio_time.h"
+#include "watchdog.h"
 
 #include <avr/eeprom.h>
 #include <string.h>
@@ -133,6 +134,7 @@ static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_
             uint8_t len, pipe;
             nrf24_rx_t rx = nrf24_receive(buf, &len, &pipe);
             if (rx == NRF24_RX_EMPTY) {
+                watchdog_kick(); /* waiting for the reply (scanner/main.c: the watchdog) */
                 _delay_us(RADIO_RX_POLL_US);
                 continue;
             }
@@ -202,6 +204,7 @@ radio_outcome_t radio_sample(uint16_t frame, radio_reply_t *out)
         out->lit_bits = r->lit;
         out->sensors = r->sensors;
         out->cal = r->cal;
+        out->reset = r->reset;
         memcpy(out->raw, r->raw, sizeof out->raw);
     }
     return outcome;
@@ -222,6 +225,7 @@ radio_outcome_t radio_calibrate(uint16_t step, radio_cal_t *out)
         out->cal = r->cal;
         out->sensors = r->sensors;
         out->step = r->step;
+        out->reset = r->reset;
         memcpy(out->dark, r->dark, sizeof out->dark);
     }
     return outcome;

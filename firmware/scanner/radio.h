@@ -46,6 +46,7 @@ typedef struct {
     uint8_t lit_bits;                /* bit k: LDR k saw light */
     uint8_t sensors;                 /* LDRs reported */
     uint8_t cal;                     /* RADIO_CAL_* of the robot */
+    uint8_t reset;                   /* the robot's last reset cause (RADIO_RESET_KNOWN bits) */
     uint16_t raw[RADIO_MAX_SENSORS]; /* levels 0..1023 (RADIO_RAW_INVALID: conversion failed) */
     uint16_t retries;
     uint32_t t_us;
@@ -53,6 +54,7 @@ typedef struct {
 
 typedef struct {
     uint8_t cal;
+    uint8_t reset;                    /* the robot's last reset cause (RADIO_RESET_KNOWN bits) */
     uint8_t sensors;
     uint16_t step;                    /* the lit step (Q12), as the robot now uses it */
     uint16_t dark[RADIO_MAX_SENSORS]; /* dark references */

@@ -2,17 +2,13 @@
 #include "radio_commands.h"
 
 #include "board.h"
-#include "display.h"
-#include "frame.h"
 #include "hostproto.h"
 #include "nrf24.h"
 #include "radio.h"
-#include "radio_time.h"
+#include "recalibrate.h"
 
 #include <stdbool.h>
 #include <stddef.h>
-
-#define US_PER_MS 1000UL
 
 static uint16_t frames_shown;
 
@@ -36,6 +32,13 @@ static void put_cost(uint16_t retries, uint32_t t_us)
     hostproto_put_u32(retries);
     hostproto_put_lit(" t_us=");
     hostproto_put_u32(t_us);
+}
+
+/* The robot's last reset cause: its MCUSR flags at start-up (docs/radio-protocol.md). */
+static void put_reset(uint8_t reset)
+{
+    hostproto_put_lit(" reset=");
+    hostproto_put_hex8(reset);
 }
 
 static void radio_error(radio_outcome_t outcome)
@@ -115,6 +118,7 @@ void radio_cmd_sample(hostproto_args_t *args)
     put_cost(reply.retries, reply.t_us);
     hostproto_put_lit(" cal=");
     hostproto_put_u32(reply.cal);
+    put_reset(reply.reset);
     hostproto_end();
 }
 
@@ -147,16 +151,8 @@ void radio_cmd_cal(hostproto_args_t *args)
     if (!hostproto_args_end(args))
         return;
 
-    /* The floor off, on display from the next refresh; then the LDRs settle toward dark. */
-    frame_t off;
-    frame_clear(&off);
-    display_show(&off);
-    display_sync();
-    radio_cmd_frame_shown();
-    radio_time_wait_us(settle_ms * US_PER_MS);
-
     radio_cal_t cal;
-    radio_outcome_t outcome = radio_calibrate((uint16_t)step, &cal);
+    radio_outcome_t outcome = recalibrate_dark(settle_ms, (uint16_t)step, &cal);
     if (outcome != RADIO_DONE) {
         radio_error(outcome);
         return;
@@ -169,5 +165,6 @@ void radio_cmd_cal(hostproto_args_t *args)
     hostproto_put_lit(" cal=");
     hostproto_put_u32(cal.cal);
     put_cost(cal.retries, cal.t_us);
+    put_reset(cal.reset);
     hostproto_end();
 }

@@ -7,17 +7,21 @@
  *     -> OK RADIO status=dead reason=<no-response|verify|tx-timeout|...> channel=<RF_CH> rate=<kbps> ...
  *        Checks the chip by read-back (and brings it up if it was down) before answering.
  *   SAMPLE [frame]
- *     -> OK SAMPLE frame=<n> bits=<HH> raw=<r0>,<r1>,...,<r(n-1)> retries=<n> t_us=<n> cal=<n>
+ *     -> OK SAMPLE frame=<n> bits=<HH> raw=<r0>,<r1>,...,<r(n-1)> retries=<n> t_us=<n> cal=<n> reset=<HH>
  *        One sample of what is on display now. frame: the number sent (and echoed), by default the
  *        count of SHOW/CAL frames shown since reset (mod 2^16). bits: bit k = LDR k lit, two hex
  *        digits. raw: one level per LDR (0..1023). cal: the robot's calibration state (bit 0
- *        calibrated, bit 1 lit step set by CAL). retries, t_us: scanner/radio.h.
+ *        calibrated, bit 1 lit step set by CAL). reset: the robot's last reset cause, its MCUSR at
+ *        start-up (bit 0 power-on, 1 external, 2 brown-out, 3 watchdog; 00 from a version 1 robot).
+ *        retries, t_us: scanner/radio.h.
  *   CAL [settle_ms [step]]
- *     -> OK CAL dark=<d0>,...,<d(n-1)> step=<q12> cal=<n> retries=<n> t_us=<n>
+ *     -> OK CAL dark=<d0>,...,<d(n-1)> step=<q12> cal=<n> retries=<n> t_us=<n> reset=<HH>
  *        Blanks the floor (it stays dark afterwards: SHOW the next pattern), waits settle_ms
  *        (default RADIO_CAL_SETTLE_MS) for the LDRs to settle, then has the robot take its dark
  *        reference. step: the lit threshold's conductance step over dark, Q12 of 1 / R_fixed
- *        (1..65535), 0 or absent = the robot's board default (docs/radio-protocol.md).
+ *        (1..65535), 0 or absent = the robot's board default (docs/radio-protocol.md). Once a CAL
+ *        has succeeded, LOC re-calibrates a robot that has reset since, with this step
+ *        (scanner/recalibrate.h).
  *   Errors: ERR RADIO dead (the chip does not answer), ERR RADIO no-reply (no valid reply after
  *   BOARD_RADIO_REQUEST_ATTEMPTS attempts of BOARD_RADIO_REPLY_TIMEOUT_MS), ERR ARG ... (arguments).
  *

@@ -2,6 +2,7 @@
 #include "radio_time.h"
 
 #include "board.h"
+#include "watchdog.h"
 
 #include <stdbool.h>
 
@@ -51,6 +52,7 @@ void radio_stopwatch_wait_until(radio_stopwatch_t *sw, uint32_t until_us)
     /* Sleep only with a periodic wake source: the display tick (Timer2 compare A, §18.11.6). */
     bool can_sleep = (SREG & _BV(SREG_I)) && (TIMSK2 & _BV(OCIE2A));
     while (radio_stopwatch_us(sw) < until_us) {
+        watchdog_kick(); /* a long wait is progress (scanner/main.c: the watchdog) */
         if (!can_sleep)
             continue;
         /* Sleep until the next interrupt: the display tick comes at least every phase period, far
