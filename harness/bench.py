@@ -260,7 +260,8 @@ class Bench:
             raise ValueError(f"unknown reset cause {cause!r} (known: {', '.join(emu.RESET_CAUSES)})")
         if not hold >= 0.0:
             raise ValueError(f"hold must be a duration >= 0 s, not {hold!r}")
-        self._check(self._lib.lle_board_reset(self._h, self.index(board), emu.RESET_CAUSES[cause], to_ns(hold)))
+        cause_id = emu.RESET_CAUSES[cause]
+        self._check(self._lib.lle_board_reset(self._h, self.index(board), cause_id, to_ns(hold)))
 
     def resets(self, board: str) -> int:
         """MCU resets of the board since the bench was made (requested ones and the watchdog's)."""

@@ -40,6 +40,22 @@ def worst_case_frames(strategy: str, rows: int, cols: int) -> int:
     raise ValueError(f"unknown strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
 
 
+# A LOC re-calibrates a robot that has reset at most this often (firmware/scanner/recalibrate.h
+# RECAL_MAX) before it gives up with ERR ROBOT resets.
+ROBOT_RECOVERIES_MAX = 2
+
+
+def recovery_budget_s(board: Board, strategy: str, frame_hold_s: float, recoveries: int) -> float:
+    """The longest a LOC may take with this many robot re-calibrations: a whole scan before each, and
+    each recovery's dark settling (ledloc.reference.optics.Model.dark_settle_s) and CAL exchange."""
+    from .reference.optics import Model
+
+    exchange_s = board.radio.request_attempts * board.radio.reply_timeout_ms / MS_PER_S
+    settle_s = Model.from_board(board).dark_settle_s() + 2 / board.matrix.refresh_hz
+    scan_s = answer_budget_s(board, strategy, frame_hold_s)
+    return (recoveries + 1) * scan_s + recoveries * (settle_s + exchange_s)
+
+
 def answer_budget_s(board: Board, strategy: str, frame_hold_s: float) -> float:
     """The longest a LOC may take on this board: every frame held, one refresh to show it, and its
     sample exchange at the radio's full retry budget; plus the host reply budget for the rest."""
@@ -97,6 +113,7 @@ class Fix:
     radio_us: int | None = None
     used: int = 0
     point_rule: str | None = None
+    recal: int = 0  # robot re-calibrations inside this LOC (scanner/recalibrate.h)
     terminal: str = ""
 
     @property
@@ -142,16 +159,18 @@ def parse_fix(reply: Reply, strategy: str, estimator: str) -> Fix:
             heading_deg=None if f["th"] == "-" else float(f["th"]),
             residual=float(f["res"]), frame_count=int(f["frames"]), retries=int(f["retries"]),
             scan_us=int(f["t_us"]), hold_us=int(f["hold_us"]), show_us=int(f["show_us"]),
-            radio_us=int(f["radio_us"]), used=int(f["used"], 16), point_rule=f["pt"], terminal=reply.terminal)
+            radio_us=int(f["radio_us"]), used=int(f["used"], 16), point_rule=f["pt"], recal=int(f["recal"]),
+            terminal=reply.terminal)
     except (KeyError, ValueError) as exc:
         raise ProtocolError(f"malformed OK LOC line ({exc}): {reply.terminal}") from None
 
 
 def locate(client: ScannerClient, board: Board, strategy: str = DEFAULT_STRATEGY,
            estimator: str | None = None,
-           trace: bool = False, frame_hold_s: float | None = None) -> Fix:
+           trace: bool = False, frame_hold_s: float | None = None, recoveries: int = 0) -> Fix:
     """One fix. The wait is bounded by :func:`answer_budget_s` (frame_hold_s: the scanner's frame hold,
-    default the board model's, :func:`ledloc.reference.optics.Model.frame_hold_s`)."""
+    default the board model's, :func:`ledloc.reference.optics.Model.frame_hold_s`), or with
+    `recoveries` robot re-calibrations allowed, by :func:`recovery_budget_s`."""
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
     if estimator is not None and estimator not in ESTIMATORS:
@@ -161,5 +180,6 @@ def locate(client: ScannerClient, board: Board, strategy: str = DEFAULT_STRATEGY
 
         frame_hold_s = Model.from_board(board).frame_hold_s()
     words = ["LOC", strategy] + ([estimator] if estimator else []) + (["TRACE"] if trace else [])
-    reply = client.command(" ".join(words), timeout=answer_budget_s(board, strategy, frame_hold_s))
+    budget = recovery_budget_s(board, strategy, frame_hold_s, recoveries)
+    reply = client.command(" ".join(words), timeout=budget)
     return parse_fix(reply, strategy, estimator or default_estimator(strategy))

@@ -273,9 +273,6 @@ void lle_extint_fix_reset(lle_board_t *board);
 /* Hook the board's I/O ports so that a pin the firmware drives again after a reset is no longer
  * floating (called once at load). */
 int lle_reset_install(lle_board_t *board);
-/* Reset the board's MCU now with this cause (enum lle_reset_cause); parts and the bench keep their
- * state and timers. */
-void lle_mcu_reset(lle_board_t *board, int cause);
 /* In lle_board_run_to, before each step: a pending watchdog reset or the end of a hold. Returns true
  * when the board must not execute now (held in reset). */
 bool lle_reset_step(lle_board_t *board);

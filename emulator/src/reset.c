@@ -218,16 +218,11 @@ static void assert_reset(lle_board_t *board, int cause, uint64_t hold_ns)
 	say(board, hold_ns ? "held in reset" : "reset", cause);
 }
 
-void lle_mcu_reset(lle_board_t *board, int cause)
-{
-	assert_reset(board, cause, 0);
-}
-
 bool lle_reset_step(lle_board_t *board)
 {
 	avr_t *avr = board->avr;
 	if (!board->held_until_ns && avr->run != board->run) /* simavr's watchdog timed out (see above) */
-		lle_mcu_reset(board, LLE_RESET_WATCHDOG);
+		assert_reset(board, LLE_RESET_WATCHDOG, 0);
 	if (board->held_until_ns && lle_board_time(board) >= board->held_until_ns) {
 		board->held_until_ns = 0;
 		/* Released: the MCU starts from its reset state, whatever reached its inputs meanwhile. */

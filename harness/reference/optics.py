@@ -403,6 +403,19 @@ class Model:
         brighten = tau_avg * math.log((g_hi - g_off) / (g_hi - g_thr))
         return (math.floor(max(darken, brighten) * MS_PER_S) + 1) / MS_PER_S
 
+    def dark_settle_s(self) -> float:
+        """How long the floor must stay dark before a dark reference is right to one ADC count, from an
+        LDR that had an LED right under it (firmware/scanner/recalibrate.h gives the derivation): the
+        conductance's excess over dark decays with tau_down, and one count near dark is worth
+        (1 + s)^2 / (1024 R_fixed) of conductance (s = R_fixed G_off). Whole milliseconds, rounded up."""
+        w_on, w_off = self._weights()
+        tau_down = max(self.ldr.tau_decay_s, 1.0 / (w_on + w_off))
+        g = self.average_conductance
+        g_off, g_max = float(g(0.0)), float(g(self.optics.lux_at(0.0)))
+        r_fixed = self.divider.r_fixed_ohm
+        per_count = (1.0 + r_fixed * g_off) ** 2 / (ADC_FULL_SCALE_DATASHEET * r_fixed)
+        return (math.floor(tau_down * math.log((g_max - g_off) / per_count) * MS_PER_S) + 1) / MS_PER_S
+
     def _pose_table(self, x_pitch: float, y_pitch: float, heading_deg: float) -> np.ndarray:
         """Illuminance at each LDR of the robot at this pose from each LED alone, (sensors, LEDs)."""
         sensors = self.sensor_positions_mm(x_pitch, y_pitch, heading_deg)

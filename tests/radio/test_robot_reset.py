@@ -1,0 +1,176 @@
+"""A robot that resets or browns out in the middle of a fix, or between fixes: the LOC ends with exactly
+one terminal line, OK with a right position (re-calibrated inside the LOC when the robot lost its
+calibration) or ERR with a reason, never a wrong position; the next fix is right; a robot that keeps
+resetting ends the LOC with ERR ROBOT resets; a re-calibration waits for the LDRs to settle dark.
+
+Checks of a fix are the property suite's (ledloc.oracle), the dark settling the reference model's
+(ledloc.reference.optics.Model.dark_settle_s)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from ledloc.air import AirRecord
+from ledloc.canbus import AirBus, message_of
+from ledloc.client import frame
+from ledloc.locate import ROBOT_RECOVERIES_MAX, locate, parse_fix, recovery_budget_s
+from ledloc.reference.geometry import Pose
+from ledloc.reference.optics import Model
+from ledloc.wiring import RADIO_OF
+from tests.conftest import radio_timeout_s
+from tests.firmware.test_watchdog import CAL_SETTLE_S, assert_silent_after, check_position
+from tests.radio.test_radio_link import radio_addresses
+
+pytestmark = pytest.mark.emulator_only
+
+POSE = Pose(9.4, 6.2, 135.0)
+STRATEGY = "gray"
+CALIBRATE = 0x02  # docs/radio-protocol.md: the CALIBRATE message type, byte 1 of the payload
+SUITE = settings(max_examples=8, deadline=None,
+                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+
+
+@pytest.fixture(scope="module")
+def scan_s(rig, board) -> float:  # noqa: ANN001
+    """How long one undisturbed fix takes (simulated): the window the reset instants are drawn from."""
+    bench, client = rig
+    client.require("CAL", timeout=radio_timeout_s(board, CAL_SETTLE_S))
+    bench.light.set_pose(POSE.x, POSE.y, POSE.heading_deg)
+    start = bench.now
+    fix = locate(client, board, STRATEGY)
+    check_position(board, POSE, fix)
+    assert fix.recal == 0
+    return bench.now - start
+
+
+def start_loc(bench) -> None:  # noqa: ANN001
+    bench.uart_write("scanner", frame(f"LOC {STRATEGY}"))
+
+
+def finish_loc(client, board):  # noqa: ANN001, ANN201
+    budget = recovery_budget_s(board, STRATEGY, Model.from_board(board).frame_hold_s(), ROBOT_RECOVERIES_MAX)
+    return parse_fix(client.read_reply("LOC", budget), STRATEGY, "rigid-fit")
+
+
+def check_outcome(bench, board, fix, what: str) -> None:  # noqa: ANN001
+    """One terminal line: OK with a right position, or ERR with a reason."""
+    assert_silent_after(bench)
+    if fix.ok:
+        check_position(board, POSE, fix)
+        assert fix.recal <= ROBOT_RECOVERIES_MAX, what
+    else:
+        assert fix.terminal in ("ERR RADIO no-reply", "ERR ROBOT no-reply"), f"{what}: {fix.terminal}"
+
+
+@SUITE
+@given(at=st.floats(0.0, 1.0), hold_ms=st.integers(0, 100), cause=st.sampled_from(["external", "brown-out"]))
+def test_a_reset_during_a_fix_never_gives_a_wrong_position(rig, board, scan_s, at, hold_ms, cause) -> None:  # noqa: ANN001
+    bench, client = rig
+    bench.light.set_pose(POSE.x, POSE.y, POSE.heading_deg)
+    instant = at * scan_s
+    what = f"robot {cause} reset {instant:.4f} s into the LOC, held {hold_ms} ms (bench seed {bench.seed})"
+    start_loc(bench)
+    bench.run_for(instant)
+    bench.reset_board("robot", cause, hold=hold_ms / 1000)
+    fix = finish_loc(client, board)
+    check_outcome(bench, board, fix, what)
+    following = locate(client, board, STRATEGY, recoveries=ROBOT_RECOVERIES_MAX)
+    check_position(board, POSE, following)
+    assert following.recal <= 1, f"after {what}: {following.terminal}"
+
+
+def test_a_reset_while_idle_is_recovered_by_the_next_fix(rig, board, scan_s) -> None:  # noqa: ANN001
+    bench, client = rig
+    bench.light.set_pose(POSE.x, POSE.y, POSE.heading_deg)
+    check_position(board, POSE, locate(client, board, STRATEGY, recoveries=ROBOT_RECOVERIES_MAX))
+    bench.reset_board("robot", "power-on")
+    bench.run_for(0.5)
+    fix = locate(client, board, STRATEGY, recoveries=ROBOT_RECOVERIES_MAX)
+    check_position(board, POSE, fix)
+    assert fix.recal == 1, fix.terminal
+    assert_silent_after(bench)
+    again = locate(client, board, STRATEGY)
+    assert again.ok and again.recal == 0, again.terminal
+
+
+def test_recalibration_waits_for_the_ldrs_to_settle_dark(rig, board, scan_s) -> None:  # noqa: ANN001
+    bench, client = rig
+    bench.light.set_pose(POSE.x, POSE.y, POSE.heading_deg)
+    bench.reset_board("robot", "external")
+    first = len(bench.air.records())
+    fix = locate(client, board, STRATEGY, recoveries=ROBOT_RECOVERIES_MAX)
+    assert fix.ok and fix.recal == 1, fix.terminal
+    scanner_radio = RADIO_OF["scanner"]
+    calibrates = [r for r in bench.air.records()[first:]
+                  if r.sender == scanner_radio and r.packet.payload[1:2] == bytes([CALIBRATE])]
+    assert calibrates, "the recovery calibrated the robot"
+    times, bitmaps = bench.matrix_timeline()
+    dark_since = max(t for t, lit in zip(times, bitmaps, strict=True)
+                     if t <= calibrates[0].start_ns and any(lit))
+    dark_from = min(t for t in times if t > dark_since)
+    settle = Model.from_board(board).dark_settle_s()
+    assert (calibrates[0].start_ns - dark_from) / 1e9 >= settle, "the dark reference was taken too early"
+
+
+def test_a_robot_that_keeps_resetting_ends_the_fix_with_one_error(rig, board, scan_s) -> None:  # noqa: ANN001
+    bench, client = rig
+    bench.light.set_pose(POSE.x, POSE.y, POSE.heading_deg)
+    start_loc(bench)
+    budget = recovery_budget_s(board, STRATEGY, Model.from_board(board).frame_hold_s(), ROBOT_RECOVERIES_MAX)
+    every = scan_s / 4  # no scan can finish in between
+    waited = 0.0
+    while bench.uart_available("scanner") == 0 and waited <= budget:  # until the reply starts
+        bench.run_for(every)
+        waited += every
+        bench.reset_board("robot", "external")
+    fix = finish_loc(client, board)
+    assert fix.terminal == "ERR ROBOT resets", fix.terminal
+    assert_silent_after(bench)
+    check_position(board, POSE, locate(client, board, STRATEGY, recoveries=ROBOT_RECOVERIES_MAX))
+
+
+def crc16_ccitt_false(data: bytes, crc: int = 0xFFFF) -> int:
+    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, MSB first, no reflection, no final XOR)."""
+    for byte in data:
+        crc ^= byte << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+    return crc
+
+
+def test_a_version_1_request_gets_a_version_1_reply(rig, board, scan_s) -> None:  # noqa: ANN001
+    """docs/radio-protocol.md "Versions": the robot answers in its request's version; version 2 replies
+    carry the reset byte, version 1 replies are the old 29 bytes."""
+    bench, client = rig
+    assert crc16_ccitt_false(b"123456789") == 0x29B1, "the catalogue's check value"
+    assert client.require("SAMPLE", timeout=radio_timeout_s(board)).ok
+    records = bench.air.records()
+    request = next(r for r in reversed(records) if r.sender == RADIO_OF["scanner"] and not r.packet.ack)
+    reply = next(r for r in reversed(records) if r.sender == RADIO_OF["robot"] and not r.packet.ack)
+    assert (reply.packet.payload[0], len(reply.packet.payload)) == (2, 30)
+    scanner_address, robot_address = radio_addresses(board)
+    body = bytearray(request.packet.payload[:-2])
+    body[0] = 1  # version 1
+    seq = int.from_bytes(body[4:6], "little") + 100  # newer than anything the robot accepted
+    body[4:6] = seq.to_bytes(2, "little")
+    check = crc16_ccitt_false(scanner_address + robot_address + bytes(body))
+    forged = dataclasses.replace(request.packet, payload=bytes(body) + check.to_bytes(2, "little"),
+                                 pid=(request.packet.pid + 1) & 3)
+    before = len(bench.air.records())
+    bus = AirBus(bench, addresses=[scanner_address, robot_address], rate_kbps=board.radio.data_rate_kbps)
+    bus.send(message_of(AirRecord(0, 0, 0, "", 0, forged)))
+    bus.shutdown()
+    bench.run_for(0.05)
+    answers = [r.packet.payload for r in bench.air.records()[before:]
+               if r.sender == RADIO_OF["robot"] and not r.packet.ack]
+    # one reply; the scanner's radio is not listening, so the robot's chip retransmits it unacknowledged
+    assert len(set(answers)) == 1, answers
+    answer = answers[0]
+    assert (answer[0], len(answer)) == (1, 29), "a version 1 SAMPLE_REPLY"
+    n = len(answer) - 2
+    want = crc16_ccitt_false(robot_address + scanner_address + answer[:n])
+    assert int.from_bytes(answer[n:], "little") == want, "checked from the robot to the scanner"
