@@ -76,11 +76,13 @@ def test_a_reset_during_a_fix_never_gives_a_wrong_position(rig, board, scan_s, a
     start_loc(bench)
     bench.run_for(instant)
     bench.reset_board("robot", cause, hold=hold_ms / 1000)
-    fix = finish_loc(client, board)
-    check_outcome(bench, board, fix, what)
-    following = locate(client, board, STRATEGY, recoveries=ROBOT_RECOVERIES_MAX)
-    check_position(board, POSE, following)
-    assert following.recal <= 1, f"after {what}: {following.terminal}"
+    try:
+        check_outcome(bench, board, finish_loc(client, board), what)
+        following = locate(client, board, STRATEGY, recoveries=ROBOT_RECOVERIES_MAX)
+        check_position(board, POSE, following)
+        assert following.recal <= 1, following.terminal
+    except AssertionError as failure:  # the instant, hold and seed, whatever check failed
+        raise AssertionError(f"{what}: {failure}") from failure
 
 
 def test_a_reset_while_idle_is_recovered_by_the_next_fix(rig, board, scan_s) -> None:  # noqa: ANN001
