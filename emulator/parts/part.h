@@ -7,7 +7,9 @@
  * create the part by name from data (the board file) and reach its IRQs by name ("latch0.CP").
  *
  * Parts never touch the bench's clock directly: they live on one board's avr_t (its IRQ pool, its
- * cycle counter for timestamps, its cycle timers) and say what they see through their IRQs.
+ * cycle counter for timestamps, its cycle timers) and say what they see through their IRQs. A part's
+ * cycle timers take the part's state (the struct init got) as their param: that is how the bench
+ * tells them from the MCU's own and keeps them over a reset of the board's MCU (src/reset.c).
  */
 #ifndef LEDLOC_PART_H
 #define LEDLOC_PART_H
