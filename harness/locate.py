@@ -42,6 +42,25 @@ def worst_case_frames(strategy: str, rows: int, cols: int) -> int:
     raise ValueError(f"unknown strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
 
 
+# A LOC re-calibrates a robot that has reset at most this often (firmware/scanner/recalibrate.h
+# RECAL_MAX) before it gives up with ERR ROBOT resets.
+ROBOT_RECOVERIES_MAX = 2
+
+
+def recovery_budget_s(board: Board, strategy: str, frame_hold_s: float, recoveries: int,
+                      verify: bool = False) -> float:
+    """The longest a LOC may take with this many robot re-calibrations: a whole scan before each, and
+    each recovery's dark settling (ledloc.reference.optics.Model.dark_settle_s) and CAL exchange;
+    with VERIFY, its frames once (answer_budget_s)."""
+    from .reference.optics import Model
+
+    exchange_s = board.radio.request_attempts * board.radio.reply_timeout_ms / MS_PER_S
+    settle_s = Model.from_board(board).dark_settle_s() + 2 / board.matrix.refresh_hz
+    scan_s = answer_budget_s(board, strategy, frame_hold_s)
+    verify_s = answer_budget_s(board, strategy, frame_hold_s, verify) - scan_s
+    return (recoveries + 1) * scan_s + recoveries * (settle_s + exchange_s) + verify_s
+
+
 def answer_budget_s(board: Board, strategy: str, frame_hold_s: float, verify: bool = False) -> float:
     """The longest a LOC may take on this board: every frame held, one refresh to show it, and its
     sample exchange at the radio's full retry budget; plus the host reply budget for the rest. With
@@ -120,6 +139,7 @@ class Fix:
     findings: tuple[Finding, ...] = ()
     verify: tuple[int, int, int] | None = None  # VERIFY: LEDs tested, found dark, left untested
     verify_us: int | None = None
+    recal: int = 0  # robot re-calibrations inside this LOC (scanner/recalibrate.h)
     terminal: str = ""
 
     @property
@@ -176,7 +196,7 @@ def parse_fix(reply: Reply, strategy: str, estimator: str) -> Fix:
             scan_us=int(f["t_us"]), hold_us=int(f["hold_us"]), show_us=int(f["show_us"]),
             radio_us=int(f["radio_us"]), used=int(f["used"], 16), point_rule=f["pt"],
             checks=tuple(int(v, 16) for v in f["checks"].split(",", 1)),  # type: ignore[arg-type]
-            faults=int(f["faults"], 16), findings=findings,
+            faults=int(f["faults"], 16), findings=findings, recal=int(f["recal"]),
             verify=tuple(int(v) for v in f["verify"].split(",")) if "verify" in f else None,  # type: ignore[arg-type]
             verify_us=int(f["verify_us"]) if "verify_us" in f else None, terminal=reply.terminal)
     except (KeyError, ValueError) as exc:
@@ -185,9 +205,11 @@ def parse_fix(reply: Reply, strategy: str, estimator: str) -> Fix:
 
 def locate(client: ScannerClient, board: Board, strategy: str = DEFAULT_STRATEGY,
            estimator: str | None = None,
-           trace: bool = False, frame_hold_s: float | None = None, verify: bool = False) -> Fix:
+           trace: bool = False, frame_hold_s: float | None = None, recoveries: int = 0,
+           verify: bool = False) -> Fix:
     """One fix. The wait is bounded by :func:`answer_budget_s` (frame_hold_s: the scanner's frame hold,
-    default the board model's, :func:`ledloc.reference.optics.Model.frame_hold_s`)."""
+    default the board model's, :func:`ledloc.reference.optics.Model.frame_hold_s`), or with
+    `recoveries` robot re-calibrations allowed, by :func:`recovery_budget_s`."""
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
     if estimator is not None and estimator not in ESTIMATORS:
@@ -198,5 +220,6 @@ def locate(client: ScannerClient, board: Board, strategy: str = DEFAULT_STRATEGY
         frame_hold_s = Model.from_board(board).frame_hold_s()
     words = (["LOC", strategy] + ([estimator] if estimator else []) + (["TRACE"] if trace else [])
              + (["VERIFY"] if verify else []))
-    reply = client.command(" ".join(words), timeout=answer_budget_s(board, strategy, frame_hold_s, verify))
+    budget = recovery_budget_s(board, strategy, frame_hold_s, recoveries, verify)
+    reply = client.command(" ".join(words), timeout=budget)
     return parse_fix(reply, strategy, estimator or default_estimator(strategy))

@@ -11,6 +11,7 @@
 #include "radio.h"
 #include "radio_commands.h"
 #include "radio_time.h"
+#include "recalibrate.h"
 #include "search.h"
 #include "verify.h"
 
@@ -167,6 +168,12 @@ static void blank_floor(void)
     display_sync();
 }
 
+typedef enum {
+    SCAN_DONE = 0,
+    SCAN_FAILED,      /* ERR RADIO sent */
+    SCAN_ROBOT_RESET, /* a reply says the robot lost its calibration (recalibrate.h): scan again */
+} scan_end_t;
+
 /* How a frame is shown: the decoder phase held (DISPLAY_ALL_PHASES: multiplexed) and the hold. */
 typedef struct {
     uint8_t phase;
@@ -175,12 +182,12 @@ typedef struct {
 
 static const locate_showing_t multiplexed = { DISPLAY_ALL_PHASES, FRAME_HOLD_US };
 
-/* Show a pattern, hold it for the LDRs to settle, and sample the robot; false after sending
- * ERR RADIO (the floor blanked). *frame gets the frame's number; during_hold (or NULL) runs while
- * the frame is held (the previous frame's trace goes out). */
-static bool show_and_sample(const frame_t *pattern, locate_showing_t how, radio_stopwatch_t *sw,
-                            locate_cost_t *cost, radio_reply_t *reply, uint16_t *frame,
-                            void (*during_hold)(void))
+/* Show a pattern, hold it for the LDRs to settle, and sample the robot (the floor blanked when it
+ * fails: ERR RADIO sent, or the robot reset). *frame gets the frame's number; during_hold (or NULL)
+ * runs while the frame is held (the previous frame's trace goes out). */
+static scan_end_t show_and_sample(const frame_t *pattern, locate_showing_t how, radio_stopwatch_t *sw,
+                                  locate_cost_t *cost, radio_reply_t *reply, uint16_t *frame,
+                                  void (*during_hold)(void))
 {
     uint32_t shown_at = radio_stopwatch_us(sw);
     display_show_held(pattern, how.phase);
@@ -198,9 +205,13 @@ static bool show_and_sample(const frame_t *pattern, locate_showing_t how, radio_
     if (outcome != RADIO_DONE) {
         blank_floor();
         hostproto_error_P(PSTR("RADIO"), outcome == RADIO_DEAD ? PSTR("dead") : PSTR("no-reply"));
-        return false;
+        return SCAN_FAILED;
     }
-    return true;
+    if (recalibrate_lost(reply->cal)) { /* its lit bits are not the calibrated decision */
+        blank_floor();
+        return SCAN_ROBOT_RESET;
+    }
+    return SCAN_DONE;
 }
 
 /* The traced frame whose FRM line is still to be sent (sent while the next frame is held). */
@@ -218,9 +229,9 @@ static void put_traced(void)
     traced.pending = false;
 }
 
-/* Run the search to its end, then the check frames (check.h); false after sending ERR RADIO. */
-static bool scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost_t *cost,
-                 check_readings_t *checks)
+/* Run the search to its end, then the check frames (check.h); the floor is blank at the end. */
+static scan_end_t scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost_t *cost,
+                       check_readings_t *checks)
 {
     frame_t pattern;
     radio_reply_t reply;
@@ -229,8 +240,9 @@ static bool scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost
 
     search_begin(&search, (search_strategy_t)req->strategy);
     while (search_next_frame(&search, &pattern)) {
-        if (!show_and_sample(&pattern, multiplexed, sw, cost, &reply, &frame, put_traced))
-            return false;
+        scan_end_t end = show_and_sample(&pattern, multiplexed, sw, cost, &reply, &frame, put_traced);
+        if (end != SCAN_DONE)
+            return end;
         search_feed(&search, reply.lit_bits, reply.raw);
         if (req->trace) {
             traced.pattern = pattern;
@@ -241,13 +253,14 @@ static bool scan(const locate_request_t *req, radio_stopwatch_t *sw, locate_cost
     }
     for (uint8_t c = 0; c < CHECK_FRAMES; c++) {
         check_pattern((check_frame_t)c, &pattern);
-        if (!show_and_sample(&pattern, multiplexed, sw, cost, &reply, &frame, put_traced))
-            return false;
+        scan_end_t end = show_and_sample(&pattern, multiplexed, sw, cost, &reply, &frame, put_traced);
+        if (end != SCAN_DONE)
+            return end;
         checks->lit[c] = reply.lit_bits;
         memcpy(checks->raw[c], reply.raw, sizeof checks->raw[c]);
     }
     blank_floor();
-    return true;
+    return SCAN_DONE;
 }
 
 static void put_sensors(const search_result_t *res, const est_input_t *in)
@@ -277,8 +290,9 @@ static void put_sensors(const search_result_t *res, const est_input_t *in)
     }
 }
 
-/* Test the LEDs around the fix (verify.h); false after sending ERR RADIO. The floor is left dark
- * long enough for every LDR to settle from full-duty light, so the next command starts as after a
+/* Test the LEDs around the fix (verify.h); false after sending the terminal ERR (RADIO, or ROBOT
+ * reset: the robot reset during verification, its verdicts are void). The floor is left dark long
+ * enough for every LDR to settle from full-duty light, so the next command starts as after a
  * multiplexed frame. */
 static bool verify_leds(const est_result_t *fix, const est_ring_t *ring, uint8_t skip, radio_stopwatch_t *sw,
                         locate_cost_t *cost)
@@ -290,10 +304,12 @@ static bool verify_leds(const est_result_t *fix, const est_ring_t *ring, uint8_t
     locate_cost_t own = { 0, 0, 0 }; /* show_us and radio_us stay the scan's; verify_us is the total */
     verify_plan(&verify, fix, ring, search_result(&search), skip);
     while (verify_next(&verify, &pattern, &held.phase)) {
-        bool sampled = show_and_sample(&pattern, held, sw, &own, &reply, &frame, NULL);
+        scan_end_t end = show_and_sample(&pattern, held, sw, &own, &reply, &frame, NULL);
         cost->retries = (uint16_t)(cost->retries + own.retries);
         own.retries = 0;
-        if (!sampled)
+        if (end == SCAN_ROBOT_RESET)
+            hostproto_error_P(PSTR("ROBOT"), PSTR("reset"));
+        if (end != SCAN_DONE)
             return false;
         verify_feed(&verify, reply.lit_bits);
     }
@@ -375,19 +391,31 @@ void locate_cmd(hostproto_args_t *args)
     radio_stopwatch_t sw;
     check_readings_t checks;
     radio_stopwatch_start(&sw);
-    if (!scan(&req, &sw, &cost, &checks))
-        return;
+    uint8_t recal = 0;
+    est_ring_t ring = est_ring_board();
+    check_findings_t findings;
+    for (;;) {
+        scan_end_t end = scan(&req, &sw, &cost, &checks);
+        if (end == SCAN_FAILED)
+            return;
+        if (end == SCAN_DONE) {
+            /* Stuck and stray-lit LDRs are known before the fix. Light that rose since calibration
+             * (every working LDR sees the dark floor lit) is calibrated away and scanned again. */
+            check_judge(&checks, NULL, &ring, &findings);
+            if (!findings.ambient || recal >= RECAL_MAX)
+                break;
+        }
+        if (!recalibrate_robot(&recal))
+            return;
+    }
 
     const search_result_t *res = search_result(&search);
     est_point_rule_t rule = req.strategy == SEARCH_PAPER ? EST_POINT_LED : EST_POINT_CENTROID;
     est_input_t in;
     est_result_t fix;
-    check_findings_t findings;
-    est_ring_t ring = est_ring_board();
     est_input_from_search(&in, res, rule);
-    /* Stuck and stray-lit LDRs are known before the fix: their points are not used. An LDR blind to
-     * the lit floor needs the fix to be judged; if the fix used it, fit again without it. */
-    check_judge(&checks, NULL, &ring, &findings);
+    /* Stuck and stray-lit LDRs' points are not used. An LDR blind to the lit floor needs the fix to
+     * be judged; if the fix used it, fit again without it. */
     in.valid &= (uint8_t)~check_suspect_sensors(&findings);
     est_status_t status = estimate(req.estimator, &in, &fix);
     if (status == EST_OK && fix.has_heading) {
@@ -474,5 +502,7 @@ void locate_cmd(hostproto_args_t *args)
         hostproto_put_lit(" verify_us=");
         hostproto_put_u32(verify_us);
     }
+    hostproto_put_lit(" recal=");
+    hostproto_put_u32(recal);
     hostproto_end();
 }

@@ -6,20 +6,33 @@
 
 #include <string.h>
 
-static geo_vec_t led_at(uint16_t led)
+/* Squared distance (pitches^2) from LED `led` to p: comparisons need no square root. */
+static float dist2(uint16_t led, geo_vec_t p)
 {
-    return geo_vec((float)(led % FRAME_COLS), (float)(led / FRAME_COLS));
+    return geo_norm2(geo_sub(geo_vec((float)(led % FRAME_COLS), (float)(led / FRAME_COLS)), p));
+}
+
+#define VERIFY_JUDGE2 (VERIFY_JUDGE_PITCH * VERIFY_JUDGE_PITCH)
+#define VERIFY_APART2 (VERIFY_APART_PITCH * VERIFY_APART_PITCH)
+
+/* The grid lines within r of x: lo..hi, clipped to 0..n-1 (x may lie off the floor). */
+static void span(float x, int16_t n, int16_t *lo, int16_t *hi)
+{
+    int16_t a = (int16_t)(x - VERIFY_JUDGE_PITCH), b = (int16_t)(x + VERIFY_JUDGE_PITCH) + 1;
+    *lo = a < 0 ? 0 : a; /* truncation rounds negatives up: a - 1 is never needed, 0 is the floor's edge */
+    *hi = b >= n ? (int16_t)(n - 1) : b;
 }
 
 /* Add the LEDs within VERIFY_JUDGE_PITCH of p for LDR k (not `alive`, an LED it decoded alone). */
 static void add_around(verify_t *v, uint8_t k, geo_vec_t p, uint16_t alive)
 {
-    int16_t r0 = (int16_t)floorf(p.y - VERIFY_JUDGE_PITCH), r1 = (int16_t)ceilf(p.y + VERIFY_JUDGE_PITCH);
-    int16_t c0 = (int16_t)floorf(p.x - VERIFY_JUDGE_PITCH), c1 = (int16_t)ceilf(p.x + VERIFY_JUDGE_PITCH);
-    for (int16_t r = r0 < 0 ? 0 : r0; r <= r1 && r < FRAME_ROWS; r++) {
-        for (int16_t c = c0 < 0 ? 0 : c0; c <= c1 && c < FRAME_COLS; c++) {
+    int16_t r0, r1, c0, c1;
+    span(p.y, FRAME_ROWS, &r0, &r1);
+    span(p.x, FRAME_COLS, &c0, &c1);
+    for (int16_t r = r0; r <= r1; r++) {
+        for (int16_t c = c0; c <= c1; c++) {
             uint16_t led = FRAME_LED_INDEX(r, c);
-            if (led == alive || geo_dist(led_at(led), p) > VERIFY_JUDGE_PITCH)
+            if (led == alive || dist2(led, p) > VERIFY_JUDGE2)
                 continue;
             if (v->n == VERIFY_MAX_ITEMS) {
                 v->untested++;
@@ -46,8 +59,8 @@ void verify_plan(verify_t *v, const est_result_t *fix, const est_ring_t *ring, c
 /* Can item j be lit with item i: another LDR's, and each LED beyond the other's LDR's reach? */
 static bool apart(const verify_t *v, const verify_item_t *i, const verify_item_t *j)
 {
-    return i->owner != j->owner && geo_dist(led_at(j->led), v->at[i->owner]) > VERIFY_APART_PITCH
-           && geo_dist(led_at(i->led), v->at[j->owner]) > VERIFY_APART_PITCH;
+    return i->owner != j->owner && dist2(j->led, v->at[i->owner]) > VERIFY_APART2
+           && dist2(i->led, v->at[j->owner]) > VERIFY_APART2;
 }
 
 bool verify_next(verify_t *v, frame_t *pattern, uint8_t *phase)
