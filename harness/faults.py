@@ -465,7 +465,8 @@ class FaultPlan:
         try:
             data = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
         except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise FaultPlanError(f"{path}: not valid {path.suffix.lstrip('.') or 'TOML'}: {exc}") from None
+            syntax = "JSON" if path.suffix == ".json" else "TOML"
+            raise FaultPlanError(f"{path}: not valid {syntax}: {exc}") from None
         try:
             return cls.from_mapping(data, str(path)).check(board)
         except FaultPlanError as exc:

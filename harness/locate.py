@@ -19,7 +19,8 @@ DEFAULT_STRATEGY = "gray"
 DEFAULT_ESTIMATOR = "rigid-fit"
 PAPER_ESTIMATOR = "circle3"  # the paper's own pipeline: LOC paper without an estimator
 
-CHECK_FRAMES = 2  # firmware/scanner/check.h: after every search, the whole floor lit, then dark
+CHECK_FRAMES = 2  # firmware/scanner/check.h: after every search, the whole floor lit, then dark,
+CHECK_MAX_FRAMES = 3  # and the column sinks off when an LDR saw the dark floor lit
 VERIFY_MAX_ITEMS = 32  # firmware/scanner/verify.h: LEDs tested by LOC VERIFY, one frame each at most
 US_PER_S = 1e6
 MS_PER_S = 1e3
@@ -65,7 +66,7 @@ def answer_budget_s(board: Board, strategy: str, frame_hold_s: float, verify: bo
     """The longest a LOC may take on this board: every frame held, one refresh to show it, and its
     sample exchange at the radio's full retry budget; plus the host reply budget for the rest. With
     VERIFY, its frames (held longer: at most twice the frame hold, verify.h) and the settling after."""
-    frames = worst_case_frames(strategy, board.matrix.rows, board.matrix.cols) + CHECK_FRAMES
+    frames = worst_case_frames(strategy, board.matrix.rows, board.matrix.cols) + CHECK_MAX_FRAMES
     refresh_s = 1 / board.matrix.refresh_hz
     exchange_s = board.radio.request_attempts * board.radio.reply_timeout_ms / MS_PER_S
     verify_s = (VERIFY_MAX_ITEMS + 1) * (2 * frame_hold_s + refresh_s + exchange_s) if verify else 0.0
@@ -134,7 +135,7 @@ class Fix:
     radio_us: int | None = None
     used: int = 0
     point_rule: str | None = None
-    checks: tuple[int, int] | None = None  # the LDRs' bits in the check frames: floor lit, floor dark
+    checks: tuple[int, ...] | None = None  # the LDRs' bits in the check frames: lit, dark[, sinks off]
     faults: int = 0  # bit k: the check frames found LDR k untrustworthy (its point was not used)
     findings: tuple[Finding, ...] = ()
     verify: tuple[int, int, int] | None = None  # VERIFY: LEDs tested, found dark, left untested
@@ -195,7 +196,7 @@ def parse_fix(reply: Reply, strategy: str, estimator: str) -> Fix:
             residual=float(f["res"]), frame_count=int(f["frames"]), retries=int(f["retries"]),
             scan_us=int(f["t_us"]), hold_us=int(f["hold_us"]), show_us=int(f["show_us"]),
             radio_us=int(f["radio_us"]), used=int(f["used"], 16), point_rule=f["pt"],
-            checks=tuple(int(v, 16) for v in f["checks"].split(",", 1)),  # type: ignore[arg-type]
+            checks=tuple(int(v, 16) for v in f["checks"].split(",")),
             faults=int(f["faults"], 16), findings=findings, recal=int(f["recal"]),
             verify=tuple(int(v) for v in f["verify"].split(",")) if "verify" in f else None,  # type: ignore[arg-type]
             verify_us=int(f["verify_us"]) if "verify_us" in f else None, terminal=reply.terminal)

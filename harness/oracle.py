@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ledloc.board import Board
-from ledloc.locate import CHECK_FRAMES, Fix
+from ledloc.locate import Fix
 from ledloc.poses import Environment
 from ledloc.reference import estimators as ref_est
 from ledloc.reference.geometry import Grid, Pose, Robot, heading_error_deg
@@ -153,7 +153,7 @@ def check_timing(ref: Reference, fix: Fix, sim_elapsed_s: float) -> None:
     hold_us = ref.design.frame_hold_s() * 1e6
     assert fix.hold_us == round(hold_us), f"device hold {fix.hold_us} us, the LDR model says {hold_us:.0f} us"
     refresh_us = 1e6 / ref.board.matrix.refresh_hz
-    frames = fix.frame_count + CHECK_FRAMES
+    frames = fix.frame_count + len(fix.checks or ())
     longest_us = frames * (hold_us + REFRESH_ALLOWANCE * refresh_us)
     assert frames * hold_us <= fix.show_us <= longest_us, fix.terminal
     overhead_us = fix.scan_us - fix.show_us - fix.radio_us

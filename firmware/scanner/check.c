@@ -17,31 +17,32 @@ void check_pattern(check_frame_t which, frame_t *pattern)
         frame_clear(pattern);
 }
 
+static uint8_t count_bits(uint8_t bits)
+{
+    uint8_t n = 0;
+    for (; bits; bits &= (uint8_t)(bits - 1u))
+        n++;
+    return n;
+}
+
 void check_judge(const check_readings_t *r, const est_result_t *fix, const est_ring_t *ring,
                  check_findings_t *out)
 {
     uint8_t all = (uint8_t)((1u << SEARCH_SENSORS) - 1u);
     uint8_t dark = r->lit[CHECK_DARK];
+    uint8_t persistent = r->shown > CHECK_SINKS_OFF ? (uint8_t)(dark & r->lit[CHECK_SINKS_OFF]) : 0;
     out->blind = 0;
-    out->stuck = 0;
     for (uint8_t k = 0; k < SEARCH_SENSORS; k++) {
-        uint16_t a = r->raw[CHECK_FULL][k], b = r->raw[CHECK_DARK][k];
-        uint16_t change = a > b ? (uint16_t)(a - b) : (uint16_t)(b - a);
         uint8_t bit = (uint8_t)(1u << k);
-        if ((dark & bit) && change <= CHECK_STILL_COUNTS)
-            out->stuck |= bit;
         if (fix && !(r->lit[CHECK_FULL] & bit) && over_floor(est_sensor_position(ring, fix, k)))
             out->blind |= bit;
     }
-    /* LDRs that respond to the floor: not stuck, not blind. The ambient rose if all of them (at least
-     * two, so that one stray LED under a lone responding LDR is not taken for the room) see light. */
-    uint8_t responding = (uint8_t)(all & ~out->stuck & ~out->blind);
-    uint8_t seen = (uint8_t)(dark & responding);
-    uint8_t n = 0;
-    for (uint8_t bits = responding; bits; bits &= (uint8_t)(bits - 1u))
-        n++;
-    out->ambient = n >= 2 && seen == responding;
-    out->stray = out->ambient ? 0 : seen;
+    /* The room's light reaches every LDR that can see (at least two, so that one stuck LDR among
+     * blind ones is not taken for the room). */
+    uint8_t seeing = (uint8_t)(all & ~out->blind);
+    out->ambient = count_bits(seeing) >= 2 && (persistent & seeing) == seeing;
+    out->stuck = out->ambient ? 0 : persistent;
+    out->stray = (uint8_t)(dark & ~persistent);
 }
 
 uint8_t check_suspect_sensors(const check_findings_t *f)

@@ -11,9 +11,11 @@
  *               together), and within 0.3 pitch outside it (the fit's error, below) of an edge LED
  *               closer than the sensing range. One that does not is dead or stuck dark.
  *   CHECK_DARK  nothing lit. An LDR that sees light now either sees an LED that stays on (a latch
- *               output stuck HIGH lights its row in every phase), or reads the same whatever the
- *               floor shows (a stuck LDR), or — when every LDR that responds sees it — the ambient
- *               light rose since calibration.
+ *               output stuck HIGH lights its row in every phase), or is stuck lit, or — when every
+ *               LDR sees it — the ambient light rose since calibration. Then one more frame:
+ *   CHECK_SINKS_OFF  nothing lit and the decoder disabled (display_sinks): no LED can conduct, so
+ *               light that goes away came from an LED that stays on; light that stays is the room's
+ *               (on every LDR) or a stuck LDR's.
  *
  * "Over the floor" is judged from the fix: the LDR's place on the ring the estimate fitted, inside
  * the hull of the LEDs. The rigid fit's LDR places are within ~0.2 pitch (p95 0.13 pitch of the
@@ -32,28 +34,26 @@
 typedef enum {
     CHECK_FULL = 0,
     CHECK_DARK,
-    CHECK_FRAMES
+    CHECK_FRAMES,                  /* shown after every search */
+    CHECK_SINKS_OFF = CHECK_FRAMES, /* only when an LDR saw the dark floor lit */
+    CHECK_MAX_FRAMES
 } check_frame_t;
-
-/* A stuck LDR reads the same with the whole floor lit and dark: within this many ADC counts (the
- * robot's level is a rounded mean of conversions: one count of rounding, one of quantization, one
- * spare). Any light that reaches a working LDR changes it by more: even under an LED that stays on,
- * where the reading sits near the rail and the whole floor adds a few counts only (G(E) ~ E^gamma
- * flattens), it moved 5-7 counts in the cases that showed it. */
-#define CHECK_STILL_COUNTS 3u
 
 /* What the robot reported for each check frame. */
 typedef struct {
-    uint8_t lit[CHECK_FRAMES];                  /* bit k: LDR k saw light */
-    uint16_t raw[CHECK_FRAMES][SEARCH_SENSORS]; /* its raw levels */
+    uint8_t shown;                /* CHECK_FRAMES, or CHECK_MAX_FRAMES with CHECK_SINKS_OFF */
+    uint8_t lit[CHECK_MAX_FRAMES]; /* bit k: LDR k saw light */
 } check_readings_t;
 
 typedef struct {
     uint8_t blind;    /* bit k: LDR k, over the floor, did not see the whole floor lit (a dead LDR, or
                        * dark LEDs all around it: LOC VERIFY tells which, verify.h) */
-    uint8_t stuck;    /* bit k: LDR k saw light with the floor dark and reads the same lit (stuck LDR) */
-    uint8_t stray;    /* bit k: LDR k saw light with the floor dark: an LED that stays on */
-    bool ambient;     /* every LDR that responds saw light with the floor dark: recalibrate */
+    uint8_t stuck;    /* bit k: LDR k saw light with the floor dark and the column sinks off: not the
+                       * floor's light, and not the room's (the others do not see it): a stuck LDR */
+    uint8_t stray;    /* bit k: LDR k saw light with the floor dark, gone with the sinks off: an LED
+                       * that stays on (a 74HC574 output stuck HIGH) */
+    bool ambient;     /* every LDR that is not blind saw light with the floor dark and the sinks off:
+                       * the ambient light rose since calibration */
 } check_findings_t;
 
 /* The pattern of a check frame. */

@@ -242,6 +242,7 @@ static volatile bool swap_pending;     /* bufs[isr_shown ^ 1] is complete and wa
 #define REFRESH_COUNTER_BYTES 4 /* the carry chain in the ISR is written out for 4 */
 static volatile uint8_t isr_refreshes[REFRESH_COUNTER_BYTES];
 static uint8_t isr_phase;              /* interrupt only: the phase the next tick shows */
+static volatile bool sinks_off;        /* E3 stays low: no column sink conducts (display_sinks) */
 static const uint8_t *isr_cursor;      /* interrupt only: that phase's first byte */
 
 /* One decoder phase per tick (Timer2 compare match A, §18.7.2: the period is the timer's, not
@@ -280,12 +281,14 @@ ISR(TIMER2_COMPA_vect)
     /* MUTANT (test-only build, scanner-mutant-ghost.elf): the decoder is enabled while the bus still
      * holds the last latch's byte, so for a moment Y[that byte's address bits] sinks a wrong column
      * with this phase's row data: a ghost the emulator's check must catch. */
-    gpio_high(BOARD_PIN_DECODER_E3);
+    if (!sinks_off)
+        gpio_high(BOARD_PIN_DECODER_E3);
     BUS_WRITE(p);
 #else
     /* Address A = phase on its bus bits, then enable: only Y[phase] goes low. */
     BUS_WRITE(p);
-    gpio_high(BOARD_PIN_DECODER_E3);
+    if (!sinks_off)
+        gpio_high(BOARD_PIN_DECODER_E3);
 #endif
 
     isr_cursor = p; /* the next phase's bytes follow this one's */
@@ -328,6 +331,11 @@ void display_show_held(const frame_t *frame, uint8_t phase)
     buf_fill(&bufs[back], frame, phase);
     DISPLAY_BARRIER();
     swap_pending = true;
+}
+
+void display_sinks(bool on)
+{
+    sinks_off = !on;
 }
 
 bool display_pending(void)

@@ -65,6 +65,9 @@ void display_show(const frame_t *frame);
 void display_show_held(const frame_t *frame, uint8_t phase);
 /* The decoder phase (output Y) whose column sink serves column col. */
 uint8_t display_phase_of_column(uint8_t col);
+/* Sinks off: from the next tick the 74HC138 stays disabled (E3 low, every Y high), so no column
+ * conducts whatever the latches hold — light that remains is not the floor's. On again with true. */
+void display_sinks(bool on);
 /* True while a queued frame has not reached the display yet. */
 bool display_pending(void);
 /* Sleep (idle) until the queued frame is on display: at most one refresh period. Returns at once

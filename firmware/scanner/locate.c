@@ -251,16 +251,43 @@ static scan_end_t scan(const locate_request_t *req, radio_stopwatch_t *sw, locat
             traced.pending = true;
         }
     }
-    for (uint8_t c = 0; c < CHECK_FRAMES; c++) {
+    checks->shown = CHECK_FRAMES;
+    for (uint8_t c = 0; c < checks->shown; c++) {
         check_pattern((check_frame_t)c, &pattern);
+        display_sinks(c != CHECK_SINKS_OFF);
         scan_end_t end = show_and_sample(&pattern, multiplexed, sw, cost, &reply, &frame, put_traced);
+        display_sinks(true);
         if (end != SCAN_DONE)
             return end;
         checks->lit[c] = reply.lit_bits;
-        memcpy(checks->raw[c], reply.raw, sizeof checks->raw[c]);
+        if (c == CHECK_DARK && reply.lit_bits)
+            checks->shown = CHECK_MAX_FRAMES; /* light on the dark floor: whose? */
     }
     blank_floor();
     return SCAN_DONE;
+}
+
+/* An LED as row,col. */
+static void put_led(uint16_t led)
+{
+    hostproto_put_u32(led / FRAME_COLS);
+    hostproto_put_char(',');
+    hostproto_put_u32(led % FRAME_COLS);
+}
+
+static const char finding_blind[] PROGMEM = "blind";
+static const char finding_stuck[] PROGMEM = "stuck";
+static const char finding_stray[] PROGMEM = "stray-light";
+static const char finding_dark_led[] PROGMEM = "dark-led";
+
+/* The start of an FLT line: the LDR and the kind of finding. */
+static void begin_finding(uint8_t k, const char *kind_P)
+{
+    hostproto_begin();
+    hostproto_put_lit("FLT i=");
+    hostproto_put_u32(k);
+    hostproto_put_lit(" kind=");
+    hostproto_put_str_P(kind_P);
 }
 
 static void put_sensors(const search_result_t *res, const est_input_t *in)
@@ -274,9 +301,7 @@ static void put_sensors(const search_result_t *res, const est_input_t *in)
         hostproto_put_str_P((const char *)pgm_read_ptr(&sensor_names[sn->status]));
         if (sn->led < FRAME_LEDS) {
             hostproto_put_lit(" led=");
-            hostproto_put_u32(sn->led / FRAME_COLS);
-            hostproto_put_char(',');
-            hostproto_put_u32(sn->led % FRAME_COLS);
+            put_led(sn->led);
             hostproto_put_lit(" n=");
             hostproto_put_u32(sn->count);
         }
@@ -294,15 +319,16 @@ static void put_sensors(const search_result_t *res, const est_input_t *in)
  * reset: the robot reset during verification, its verdicts are void). The floor is left dark long
  * enough for every LDR to settle from full-duty light, so the next command starts as after a
  * multiplexed frame. */
-static bool verify_leds(const est_result_t *fix, const est_ring_t *ring, uint8_t skip, radio_stopwatch_t *sw,
-                        locate_cost_t *cost)
+static bool verify_leds(const est_result_t *fix, const est_ring_t *ring, const check_findings_t *findings,
+                        radio_stopwatch_t *sw, locate_cost_t *cost)
 {
     frame_t pattern;
     radio_reply_t reply;
     uint16_t frame;
     locate_showing_t held = { 0, VERIFY_HOLD_US };
     locate_cost_t own = { 0, 0, 0 }; /* show_us and radio_us stay the scan's; verify_us is the total */
-    verify_plan(&verify, fix, ring, search_result(&search), skip);
+    verify_plan(&verify, fix, ring, search_result(&search), (uint8_t)(findings->stuck | findings->stray),
+                findings->blind);
     while (verify_next(&verify, &pattern, &held.phase)) {
         scan_end_t end = show_and_sample(&pattern, held, sw, &own, &reply, &frame, NULL);
         cost->retries = (uint16_t)(cost->retries + own.retries);
@@ -326,20 +352,12 @@ static void put_dark_leds(uint8_t blind)
         const verify_item_t *it = &verify.item[i];
         if (it->state != VERIFY_DARK || (blind & (1u << it->owner)))
             continue;
-        hostproto_begin();
-        hostproto_put_lit("FLT i=");
-        hostproto_put_u32(it->owner);
-        hostproto_put_lit(" kind=dark-led led=");
-        hostproto_put_u32(it->led / FRAME_COLS);
-        hostproto_put_char(',');
-        hostproto_put_u32(it->led % FRAME_COLS);
+        begin_finding(it->owner, finding_dark_led);
+        hostproto_put_lit(" led=");
+        put_led(it->led);
         hostproto_end();
     }
 }
-
-static const char finding_blind[] PROGMEM = "blind";
-static const char finding_stuck[] PROGMEM = "stuck";
-static const char finding_stray[] PROGMEM = "stray-light";
 
 /* One FLT line per finding about an LDR: what, and where the fix puts it (when there is one). */
 static void put_findings(const check_findings_t *f, const est_result_t *fix, const est_ring_t *ring)
@@ -352,11 +370,7 @@ static void put_findings(const check_findings_t *f, const est_result_t *fix, con
                                               : NULL;
         if (!kind)
             continue;
-        hostproto_begin();
-        hostproto_put_lit("FLT i=");
-        hostproto_put_u32(k);
-        hostproto_put_lit(" kind=");
-        hostproto_put_str_P(kind);
+        begin_finding(k, kind);
         if (fix) {
             geo_vec_t p = est_sensor_position(ring, fix, k);
             hostproto_put_lit(" x=");
@@ -428,7 +442,7 @@ void locate_cmd(hostproto_args_t *args)
     uint32_t t_us = radio_stopwatch_us(&sw);
     bool verified = req.verify && status == EST_OK && fix.has_heading && !findings.ambient && !findings.stray;
     /* Blind LDRs are verified too: one that sees a test LED works, and the LEDs around it are dark. */
-    if (verified && !verify_leds(&fix, &ring, (uint8_t)(findings.stuck | findings.stray), &sw, &cost))
+    if (verified && !verify_leds(&fix, &ring, &findings, &sw, &cost))
         return;
     if (verified)
         findings.blind &= (uint8_t)~verify_seeing(&verify);
@@ -471,9 +485,11 @@ void locate_cmd(hostproto_args_t *args)
     hostproto_put_lit(" frames=");
     hostproto_put_u32(res->frames);
     hostproto_put_lit(" checks=");
-    hostproto_put_hex8(checks.lit[CHECK_FULL]);
-    hostproto_put_char(',');
-    hostproto_put_hex8(checks.lit[CHECK_DARK]);
+    for (uint8_t c = 0; c < checks.shown; c++) {
+        if (c)
+            hostproto_put_char(',');
+        hostproto_put_hex8(checks.lit[c]);
+    }
     hostproto_put_lit(" faults=");
     hostproto_put_hex8(check_suspect_sensors(&findings));
     hostproto_put_lit(" retries=");

@@ -6,14 +6,16 @@
 
 #include <string.h>
 
-/* Squared distance (pitches^2) from LED `led` to p: comparisons need no square root. */
-static float dist2(uint16_t led, geo_vec_t p)
+/* Squared distance (pitches^2) from LED `led` to p: comparisons need no square root. Not inlined:
+ * one copy of the float code (flash is tight on the UNO). */
+static __attribute__((noinline)) float dist2(uint16_t led, geo_vec_t p)
 {
     return geo_norm2(geo_sub(geo_vec((float)(led % FRAME_COLS), (float)(led / FRAME_COLS)), p));
 }
 
 #define VERIFY_JUDGE2 (VERIFY_JUDGE_PITCH * VERIFY_JUDGE_PITCH)
 #define VERIFY_APART2 (VERIFY_APART_PITCH * VERIFY_APART_PITCH)
+#define VERIFY_PROBE2 (VERIFY_PROBE_PITCH * VERIFY_PROBE_PITCH)
 
 /* The grid lines within r of x: lo..hi, clipped to 0..n-1 (x may lie off the floor). */
 static void span(float x, int16_t n, int16_t *lo, int16_t *hi)
@@ -44,9 +46,10 @@ static void add_around(verify_t *v, uint8_t k, geo_vec_t p, uint16_t alive)
 }
 
 void verify_plan(verify_t *v, const est_result_t *fix, const est_ring_t *ring, const search_result_t *res,
-                 uint8_t skip)
+                 uint8_t skip, uint8_t probe)
 {
     memset(v, 0, sizeof *v);
+    v->probe = probe;
     for (uint8_t k = 0; k < SEARCH_SENSORS; k++) {
         v->at[k] = est_sensor_position(ring, fix, k);
         if (skip & (1u << k))
@@ -63,10 +66,39 @@ static bool apart(const verify_t *v, const verify_item_t *i, const verify_item_t
            && dist2(i->led, v->at[j->owner]) > VERIFY_APART2;
 }
 
+/* A probe frame for the first LDR still to probe: every LED of the next phase with LEDs within
+ * VERIFY_PROBE_PITCH of it; false when no LDR is left. */
+static bool next_probe(verify_t *v, frame_t *pattern, uint8_t *phase)
+{
+    uint8_t waiting = (uint8_t)(v->probe & ~verify_seeing(v));
+    for (; v->probe_owner < SEARCH_SENSORS; v->probe_owner++, v->probe_phase = 0) {
+        if (!(waiting & (1u << v->probe_owner)))
+            continue;
+        geo_vec_t p = v->at[v->probe_owner];
+        for (; v->probe_phase < DISPLAY_PHASES; v->probe_phase++) {
+            bool any = false;
+            for (uint16_t led = 0; led < FRAME_LEDS; led++) {
+                if (display_phase_of_column((uint8_t)(led % FRAME_COLS)) == v->probe_phase
+                    && dist2(led, p) <= VERIFY_PROBE2) {
+                    frame_set_index(pattern, led);
+                    any = true;
+                }
+            }
+            if (any) {
+                *phase = v->probe_phase++;
+                v->probing = true;
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
 bool verify_next(verify_t *v, frame_t *pattern, uint8_t *phase)
 {
     frame_clear(pattern);
     v->lit = 0;
+    v->probing = false;
     for (uint8_t i = 0; i < v->n; i++) {
         const verify_item_t *it = &v->item[i];
         if (it->state != VERIFY_PENDING)
@@ -87,11 +119,16 @@ bool verify_next(verify_t *v, frame_t *pattern, uint8_t *phase)
         v->lit |= 1ul << i;
         frame_set_index(pattern, it->led);
     }
-    return v->lit != 0;
+    return v->lit != 0 || next_probe(v, pattern, phase);
 }
 
 void verify_feed(verify_t *v, uint8_t lit_bits)
 {
+    if (v->probing && (lit_bits >> v->probe_owner & 1u)) {
+        v->probe_seen |= (uint8_t)(1u << v->probe_owner);
+        v->probe_owner++; /* it works: on to the next */
+        v->probe_phase = 0;
+    }
     for (uint8_t i = 0; i < v->n; i++)
         if (v->lit & (1ul << i))
             v->item[i].state = (lit_bits >> v->item[i].owner & 1u) ? VERIFY_SEEN : VERIFY_DARK;
@@ -108,7 +145,7 @@ uint8_t verify_dark_count(const verify_t *v, uint8_t except)
 
 uint8_t verify_seeing(const verify_t *v)
 {
-    uint8_t seeing = 0;
+    uint8_t seeing = v->probe_seen;
     for (uint8_t i = 0; i < v->n; i++)
         if (v->item[i].state == VERIFY_SEEN)
             seeing |= (uint8_t)(1u << v->item[i].owner);

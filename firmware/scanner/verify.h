@@ -17,6 +17,11 @@
  * like the frame hold; the fit error allowance is measured: 1600 LDR places of 200 random rev-a
  * fixes (gray + rigid fit) were within 0.217 pitch of the LDRs (p99 0.20).
  *
+ * An LDR blind to the lit floor is tested like the others; if it sees none of its LEDs, it is probed:
+ * one frame per decoder phase lights every LED of that phase within VERIFY_PROBE_PITCH of it, until
+ * it sees one. An LDR that sees nothing even then is dead; one that sees a probe works, and the LEDs
+ * it did not see are dark (a dead column under it, a latch output stuck LOW).
+ *
  * The plan is a pure state machine like search.h: verify_plan(), then
  *     while (verify_next(&v, &pattern, &phase)) { show held, sample; verify_feed(&v, lit_bits); }
  * and the items' states say which LEDs are dark.
@@ -57,6 +62,9 @@
 #define VERIFY_FIT_ERROR_PITCH  0.25
 #define VERIFY_JUDGE_PITCH ((float)(VERIFY_SURE_FULL_PITCH - VERIFY_FIT_ERROR_PITCH))
 #define VERIFY_APART_PITCH ((float)(VERIFY_REACH_FULL_PITCH + VERIFY_FIT_ERROR_PITCH))
+/* A probe lights every LED of one phase this close to a blind LDR's fitted place: all that it would
+ * see for sure at full duty wherever within the fit error it is. */
+#define VERIFY_PROBE_PITCH ((float)(VERIFY_SURE_FULL_PITCH + VERIFY_FIT_ERROR_PITCH))
 
 /* A verification frame's hold: an LDR must rise past the threshold under an LED it sees for sure at
  * full duty (tau_rise towards at least the band's upper edge) and fall below it from the brightest
@@ -92,21 +100,26 @@ typedef struct {
     uint8_t n;                 /* items */
     uint8_t untested;          /* LEDs that did not fit in item[] */
     uint32_t lit;              /* bit i: item i is lit in the current frame */
+    uint8_t probe;             /* LDRs to probe if none of their LEDs is seen */
+    uint8_t probe_seen;        /* LDRs that saw a probe */
+    uint8_t probe_owner, probe_phase; /* the next probe frame's LDR and phase */
+    bool probing;              /* the current frame is a probe of probe_owner */
     verify_item_t item[VERIFY_MAX_ITEMS];
     geo_vec_t at[SEARCH_SENSORS]; /* the LDRs' fitted places */
 } verify_t;
 
 /* The LEDs to test around a fix with a heading: every LED within VERIFY_JUDGE_PITCH of an LDR not in
- * skip, but the one LED an LDR decoded alone (FOUND: it saw it, so it is alive). */
+ * skip, but the one LED an LDR decoded alone (FOUND: it saw it, so it is alive); the LDRs in probe are
+ * probed if they see none. */
 void verify_plan(verify_t *v, const est_result_t *fix, const est_ring_t *ring, const search_result_t *res,
-                 uint8_t skip);
+                 uint8_t skip, uint8_t probe);
 /* The next frame: the LEDs to light and the decoder phase to hold; false when every item is done. */
 bool verify_next(verify_t *v, frame_t *pattern, uint8_t *phase);
 /* The robot's bits for that frame. */
 void verify_feed(verify_t *v, uint8_t lit_bits);
 /* Items found dark by LDRs not in `except`. */
 uint8_t verify_dark_count(const verify_t *v, uint8_t except);
-/* Bit k: LDR k saw one of its test LEDs (so it works). */
+/* Bit k: LDR k saw one of its test LEDs or a probe (so it works). */
 uint8_t verify_seeing(const verify_t *v);
 
 #endif
