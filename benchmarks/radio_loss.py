@@ -56,7 +56,7 @@ def sweep(board_name: str, poses: int, seed: int) -> list[dict]:
                 scans.append(fix.scan_us / 1e6)
                 radio.append(fix.radio_us / 1e6)
                 retries.append(fix.retries)
-                frames.append(fix.frame_count)
+                frames.append(fix.frame_count + len(fix.checks))  # search and check frames
             rows.append({
                 "loss": loss, "poses": poses, "localized": len(errors), "agree": agree,
                 "within_bound": sum(e <= bound for e in errors),

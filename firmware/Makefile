@@ -116,7 +116,8 @@ CFLAGS_COMMON := -std=c11 -Wall -Wextra -Werror -Os -mcall-prologues -gdwarf-2 -
                  -Icommon -I$(GEN_DIR) -idirafter $(SIMAVR_INC) -include board.h -MMD -MP \
                  $(EXTRA_CFLAGS)
 LDFLAGS_COMMON := -Wl,--gc-sections -Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000
-# .mmcu must stay out of the flash image.
+# .mmcu must stay out of the flash image. The link also gets the text region's length: the flash below
+# the board's bootloader (board.mk <ROLE>_PROGRAM_BYTES), so an image that would overwrite it fails to link.
 HEX_SECTIONS := -j .text -j .data
 
 ifeq ($(V),0)
@@ -201,11 +202,12 @@ $(ROBOT_COMMON_LIB): $(ROBOT_COMMON_OBJS)
 	$(Q)rm -f $@ && $(AR) rcs $@ $^
 
 # $(call link,ROLE): link the objects and archives of $^ into $@ via a temporary file, which becomes
-# $@ only if the image fits the role's MCU (capacities from the generated board.mk).
+# $@ only if the image fits the role's MCU below its bootloader (capacities from the generated board.mk).
 define link
 	$(call say,LD,$@)
 	@mkdir -p $(@D)
-	$(Q)$(CC) -mmcu=$($(1)_MCU) $(LDFLAGS_COMMON) $(filter %.o,$^) $(filter %.a,$^) -o $@.tmp
+	$(Q)$(CC) -mmcu=$($(1)_MCU) $(LDFLAGS_COMMON) -Wl,--defsym=__TEXT_REGION_LENGTH__=$($(1)_PROGRAM_BYTES) \
+	    $(filter %.o,$^) $(filter %.a,$^) -o $@.tmp
 	$(Q)$(SIZE_REPORT) -q $(SIZE) $($(1)_MCU) $($(1)_FLASH_BYTES) $($(1)_SRAM_BYTES) $@.tmp $(@F) \
 	    || { rm -f $@.tmp; exit 1; }
 	$(Q)mv $@.tmp $@

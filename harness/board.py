@@ -201,11 +201,17 @@ class Controller:
     package: str = spec()
     f_cpu_hz: int = spec(positive)
     vcc_mv: int = spec(positive)
+    bootloader_bytes: int = spec(non_negative)
     pins: PinMap = spec()
 
     @property
     def mcu_spec(self) -> Mcu:
         return load_mcu(self.mcu)
+
+    @property
+    def program_bytes(self) -> int:
+        """The flash the firmware may use: all of it but the bootloader's boot section."""
+        return self.mcu_spec.flash_bytes - self.bootloader_bytes
 
 
 @dataclass(frozen=True)
@@ -579,6 +585,15 @@ def _package_is_known(board: Board) -> Problems:
             )
 
 
+def _bootloader_fits_a_boot_section(board: Board) -> Problems:
+    for c in board.controllers:
+        sizes = c.mcu_spec.boot_section_bytes
+        if c.bootloader_bytes and c.bootloader_bytes not in sizes:
+            yield (f"{c.role}.bootloader_bytes",
+                   f"{c.bootloader_bytes} is not a {c.mcu} boot section size (0 for none, or one of "
+                   f"{', '.join(map(str, sizes))})")
+
+
 def _supply_in_range(board: Board) -> Problems:
     for c in board.controllers:
         mcu = c.mcu_spec
@@ -749,6 +764,7 @@ def _addresses_fit_width(board: Board) -> Problems:
 
 _RULES: tuple[Callable[[Board], Problems], ...] = (
     _package_is_known,
+    _bootloader_fits_a_boot_section,
     _supply_in_range,
     _f_cpu_within_speed_grade,
     _pins_fit_the_mcu,

@@ -120,6 +120,8 @@ def _make_body(board: Board) -> str:
     lines += [f"{c.role.upper()}_F_CPU := {c.f_cpu_hz}" for c in board.controllers]
     # The MCU's capacity, for the build's size check (the MCU data is the one place it is written).
     lines += [f"{c.role.upper()}_FLASH_BYTES := {c.mcu_spec.flash_bytes}" for c in board.controllers]
+    # What the firmware may fill: the flash below the bootloader (the linker refuses more).
+    lines += [f"{c.role.upper()}_PROGRAM_BYTES := {c.program_bytes}" for c in board.controllers]
     lines += [f"{c.role.upper()}_SRAM_BYTES := {c.mcu_spec.sram_bytes}" for c in board.controllers]
     return "\n".join(lines) + "\n"
 

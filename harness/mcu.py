@@ -41,6 +41,8 @@ class Package:
 class Mcu:
     name: str
     flash_bytes: int
+    boot_section_bytes: tuple[int, ...]
+    """The sizes a boot section (a bootloader at the top of the flash) can have."""
     sram_bytes: int
     vcc_min_mv: int
     vcc_max_mv: int
@@ -117,6 +119,7 @@ def _parse(data: dict[str, Any]) -> Mcu:
     return Mcu(
         name=data["name"],
         flash_bytes=data["flash_bytes"],
+        boot_section_bytes=tuple(data["boot_section_bytes"]),
         sram_bytes=data["sram_bytes"],
         vcc_min_mv=data["vcc_min_mv"],
         vcc_max_mv=data["vcc_max_mv"],

@@ -152,6 +152,11 @@ MALFORMED = [
         set_key("scanner", "mcu", '"atmega32u4"'), "scanner.mcu", "unknown MCU 'atmega32u4'", id="mcu"
     ),
     pytest.param(
+        set_key("scanner", "bootloader_bytes", "600"), "scanner.bootloader_bytes",
+        "600 is not a atmega328p boot section size (0 for none, or one of 512, 1024, 2048, 4096)",
+        id="bootloader-size",
+    ),
+    pytest.param(
         set_key("robot", "package", '"qfn28"'), "robot.package", "unknown package 'qfn28'", id="package"
     ),
     pytest.param(

@@ -145,7 +145,19 @@ def test_the_hex_file_is_the_flash_image(build: Build, role: str) -> None:
     sizes = section_sizes(b.out / f"{role}.elf")
     data, end = hex_data_bytes(b.out / f"{role}.hex")
     assert data == sum(sizes.get(s, 0) for s in FLASH_SECTIONS)
-    assert end <= load_mcu(getattr(b.board, role).mcu).flash_bytes
+    assert end <= getattr(b.board, role).program_bytes  # below the bootloader the board file reserves
+
+
+def test_an_image_that_would_overwrite_the_bootloader_does_not_link(board: Board, tmp_path: Path) -> None:
+    """A boot section too large for the scanner's image: the link fails (the text region ends where
+    the bootloader starts), not an image that bricks the UNO's USB upload."""
+    edited = tmp_path / "big-bootloader.toml"
+    text = board.path.read_text()
+    scanner_bootloader = r"(?m)^(\[scanner\][^\[]*?)^bootloader_bytes = \d+"
+    edited.write_text(re.sub(scanner_bootloader, r"\1bootloader_bytes = 4096", text, count=1))
+    done = Build(board, str(edited), tmp_path / "out").make()
+    assert done.returncode != 0
+    assert "region `text' overflowed" in output(done) or "will not fit in region `text'" in output(done)
 
 
 # ------------------------------------------------------------------------------------ incremental

@@ -34,7 +34,7 @@ def test_fixes_stay_right_and_retries_follow_the_model(rig, board, loss: float) 
             check_estimate(ref, pose, fix)
             assert math.hypot(fix.x - pose.x, fix.y - pose.y) <= accuracy_bound(ref)
             retries.append(fix.retries)
-            frames.append(fix.frame_count)
+            frames.append(fix.frame_count + len(fix.checks))  # every frame is sampled once
     finally:
         bench.air.set_faults(drop=0.0)
     model = statistics.fmean(frames) * expected_retransmissions(loss, board.radio.auto_retransmit_count)
