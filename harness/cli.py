@@ -1,7 +1,7 @@
 """The `ledloc` command.
 
   ledloc localize [--board REV] [--pose X,Y,HEADING | --random N] [--strategy S] [--estimator E]
-                  [--json] [--png FILE] [--port DEVICE]
+                  [--verify] [--faults PLAN] [--json] [--png FILE] [--port DEVICE]
                                                   the main job: fix the robot's pose, report it
   ledloc trace    [--board REV] [--pose X,Y,HEADING] [--strategy S] [--estimator E] [--vcd FILE]
                   [--radio-log FILE]            one fix recorded to VCD and a python-can log
@@ -16,7 +16,11 @@
 
 Exits non-zero with a one-line reason on bad options, a missing serial port, a firmware that does
 not match the board file, or a scanner that does not answer; `localize` exits 2 when a fix ran but
-did not localize the robot (the report says why).
+did not localize the robot (the report says why), and 2 on a malformed fault plan file (the reason
+names the fault and the key; nothing is printed on stdout).
+
+The emulated bench's seed, by one rule: --seed, else the fault plan's (--faults), else 0; a --seed
+other than the plan's is refused, since the plan replays only with its own seed.
 """
 
 from __future__ import annotations
@@ -31,16 +35,23 @@ import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .bench import Bench, BenchError
 from .board import Board, BoardError, load_board
 from .build import BuildError
 from .client import ProtocolError, ReplyTimeout, ScannerClient
-from .locate import DEFAULT_STRATEGY, ESTIMATORS, STRATEGIES, locate
+from .locate import DEFAULT_STRATEGY, ESTIMATORS, ROBOT_RECOVERIES_MAX, STRATEGIES, locate
 from .rig import emulated_bench, emulated_scanner, scanner_client
 from .serial_port import PortUnavailable, open_real_port
 
+if TYPE_CHECKING:
+    from .faults import FaultPlan  # imported only when a plan is given, like the commands' modules
+
+FAILED = 1           # a failure, reported in one line
 NOT_LOCALIZED = 2    # localize: the fix ran, the robot was not localized
+BAD_PLAN = 2         # localize: the fault plan file is malformed (argparse's status for a bad option)
+DEFAULT_SEED = 0     # the emulated bench's seed without --seed or a fault plan
 SERVE_STEP_S = 0.05  # a paced run returns to Python this often, so Ctrl-C is handled promptly
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # Ctrl-C, kill, its terminal closing
 STDIN_FD = 0
@@ -48,7 +59,23 @@ CONTROL_CHUNK = 4096  # bytes of stdin read at a time
 
 
 class CliError(RuntimeError):
-    """A failure to report as one line and a non-zero exit."""
+    """A failure to report as one line and a non-zero exit (status)."""
+
+    def __init__(self, reason: str, status: int = FAILED):
+        super().__init__(reason)
+        self.status = status
+
+
+def bench_seed(args: argparse.Namespace, plan_seed: int | None = None) -> int:
+    """The emulated bench's seed: --seed, else the fault plan's, else DEFAULT_SEED. A plan replays only
+    with its own seed (the losses, the noise and the latches' power-up contents draw from it), so a
+    --seed that differs from it is refused."""
+    if plan_seed is None:
+        return DEFAULT_SEED if args.seed is None else args.seed
+    if args.seed is not None and args.seed != plan_seed:
+        raise CliError(f"--seed {args.seed} differs from the fault plan's seed {plan_seed}: the plan "
+                       "replays only with its own seed (drop --seed)")
+    return plan_seed
 
 
 @contextmanager
@@ -74,6 +101,7 @@ def where(args: argparse.Namespace, board: Board) -> str:
 
 
 def cmd_identify(args: argparse.Namespace) -> int:
+    args.seed = bench_seed(args)
     board = load_board(args.board)
     with scanner_session(args, board) as (client, _):
         ident = client.wait_ready()
@@ -114,22 +142,45 @@ def _png_paths(path: Path, count: int) -> list[Path]:
     return [path] if count == 1 else [path.with_name(f"{path.stem}-{i}{path.suffix}") for i in range(count)]
 
 
+def _fault_plan(args: argparse.Namespace, board: Board) -> FaultPlan | None:
+    """The --faults plan, checked against the board; None without --faults."""
+    if args.faults is None:
+        return None
+    if args.port:
+        raise CliError("--faults injects faults into the emulated bench's parts, radio air and light, "
+                       "which a real scanner's bench does not have: drop --port")
+    from .faults import FaultPlan, FaultPlanError
+
+    try:
+        return FaultPlan.load(args.faults, board)
+    except FaultPlanError as exc:
+        raise CliError(str(exc), BAD_PLAN) from None
+
+
 def cmd_localize(args: argparse.Namespace) -> int:
     from .localize import Report, check_against_reference, summary, table
 
     board = load_board(args.board)
+    plan = _fault_plan(args, board)
+    args.seed = bench_seed(args, None if plan is None else plan.seed)
     poses = _localize_poses(args, board)
     reports = []
     with scanner_session(args, board) as (client, bench):
         client.wait_ready()
-        for pose in poses:
+        # TRACE feeds the reference check, which a plan skips: a plan runs as the fault tests run it
+        trace = bench is not None and plan is None
+        for i, pose in enumerate(poses):
             if bench is not None:
                 bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
+                if plan is not None and i == 0:  # its times count from the first fix (as CI runs it)
+                    plan.install(bench, board)
                 start = bench.now
-            fix = locate(client, board, args.strategy, args.estimator, trace=bench is not None)
-            reference = None if bench is None else \
-                check_against_reference(board, pose, fix, bench.now - start)
-            reports.append(Report(board, fix, pose, reference))
+            # the wait allows every re-calibration the scanner may do (a robot reset, risen light)
+            fix = locate(client, board, args.strategy, args.estimator, trace=trace,
+                         recoveries=ROBOT_RECOVERIES_MAX, verify=args.verify)
+            # the reference models a sound floor: under a fault plan there is nothing to compare with
+            reference = check_against_reference(board, pose, fix, bench.now - start) if trace else None
+            reports.append(Report(board, fix, pose, reference, plan=plan, verify=args.verify))
     if args.json:
         body = reports[0].as_dict() if len(reports) == 1 else {
             "fixes": [r.as_dict() for r in reports], "summary": summary(reports)}
@@ -155,6 +206,7 @@ def cmd_trace(args: argparse.Namespace) -> int:
     from .localize import Report, check_against_reference, default_pose, parse_pose, table
     from .trace import recording
 
+    args.seed = bench_seed(args)
     board = load_board(args.board)
     try:
         pose = parse_pose(args.pose) if args.pose else default_pose(board)
@@ -304,6 +356,7 @@ class ControlChannel:
 
 
 def cmd_emulate(args: argparse.Namespace) -> int:
+    args.seed = bench_seed(args)
     board = load_board(args.board)
     stopped_by: str | None = None
 
@@ -360,15 +413,22 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ledloc", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
-    def common(p: argparse.ArgumentParser) -> None:
+    def common(p: argparse.ArgumentParser, plan: bool = False) -> None:
         p.add_argument("--board", default="rev-a", help="board revision or board file (default rev-a)")
-        p.add_argument("--seed", type=int, default=0, help="seed of the emulated bench (default 0)")
+        p.add_argument("--seed", type=int, help=f"seed of the emulated bench (default {DEFAULT_SEED}"
+                       + ("; with --faults, the plan's, and no other)" if plan else ")"))
 
     p = sub.add_parser("localize", help="the main job: fix the robot's pose and report it")
-    common(p)
+    common(p, plan=True)
     fix_options(p, strategy=False)
     p.add_argument("--random", type=int, metavar="N", help="N seeded random poses (--seed) instead of one")
     fix_options(p, pose=False)
+    p.add_argument("--verify", action="store_true",
+                   help="LOC ... VERIFY: after a fix, light each LED around it alone at full duty and "
+                        "report those its LDR does not see (dark LEDs)")
+    p.add_argument("--faults", type=Path, metavar="PLAN",
+                   help="a fault plan file (TOML or JSON, ledloc.faults) to inject on the emulated bench, "
+                        "from the first fix on; the bench gets the plan's seed")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument("--png", type=Path, metavar="FILE",
                    help="draw the floor and the fix (FILE-<i>.png for N > 1)")
@@ -453,7 +513,7 @@ def main(argv: list[str] | None = None) -> int:
         return func(args)
     except _FAILURES as exc:
         print(f"ledloc {args.command}: {exc}".splitlines()[0], file=sys.stderr)
-        return 1
+        return exc.status if isinstance(exc, CliError) else FAILED
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,6 +19,13 @@ from .board import Board
 from .locate import Fix
 from .oracle import Reference, accuracy_bound, check_whole_fix
 from .reference.geometry import Pose, Scene, heading_error_deg, random_poses
+
+if TYPE_CHECKING:
+    from .faults import FaultPlan
+
+# The check frames LOC shows after its search, in the order of its checks= field (firmware/scanner/check.h):
+# the first two after every search, the third only when an LDR saw the dark floor lit.
+CHECK_FRAME_NAMES = ("floor_lit", "floor_dark", "sinks_off")
 
 # The default pose: near the floor's centre, off the LED lattice and its diagonals, heading 30 degrees.
 DEFAULT_OFFSET = (-0.2, 1.1)
@@ -52,12 +60,16 @@ def seeded_poses(board: Board, count: int, seed: int) -> list[Pose]:
 @dataclass(frozen=True)
 class Report:
     """One fix and what is known about the truth: the pose (None on a real floor without --pose)
-    and the reference check (None when it was not run)."""
+    and the reference check (None when it was not run: a real floor, or a fault plan, since the
+    reference models a sound floor); the fault plan injected on the bench, and whether LOC was asked
+    to VERIFY."""
 
     board: Board
     fix: Fix
     true: Pose | None
     reference: str | None  # "agrees", or the first disagreement
+    plan: FaultPlan | None = None
+    verify: bool = False
 
     @property
     def error_pitch(self) -> float | None:
@@ -88,9 +100,18 @@ class Report:
             "frames": fix.frame_count,
             "scan_ms": None if fix.scan_us is None else fix.scan_us / US_PER_MS,
             "retries": fix.retries,
+            "recal": fix.recal if fix.ok else None,
+            "checks": None if fix.checks is None else dict(zip(CHECK_FRAME_NAMES, fix.checks, strict=False)),
+            "faults": _ldrs(fix.faults) if fix.ok else None,
+            "verify": None if fix.verify is None else
+            {"tested": fix.verify[0], "dark": fix.verify[1], "untested": fix.verify[2],
+             "ms": None if fix.verify_us is None else fix.verify_us / US_PER_MS},
             "sensors": [{"ldr": s.index, "status": s.status, "led": list(s.led) if s.led else None,
                          "leds": s.count, "point": list(s.point) if s.point else None,
                          "used": bool(fix.used >> s.index & 1)} for s in fix.sensors],
+            "findings": [{"ldr": f.index, "kind": f.kind, "point": list(f.point) if f.point else None,
+                          "led": list(f.led) if f.led else None} for f in fix.findings],
+            "fault_plan": None if self.plan is None else self.plan.to_mapping(),
             "reference": self.reference,
             "terminal": fix.terminal,
         }
@@ -114,6 +135,26 @@ def _fmt(value: float | None, digits: int, unit: str = "") -> str:
     return "-" if value is None else f"{value:.{digits}f}{unit}"
 
 
+def _ldrs(bits: int) -> list[int]:
+    """The LDRs of a bit set (bit k: LDR k), as the protocol's hex fields give them."""
+    return [k for k in range(bits.bit_length()) if bits >> k & 1]
+
+
+def _verify_row(report: Report) -> str:
+    fix = report.fix
+    if fix.verify is None:
+        return "not run (LOC VERIFY tests the LEDs around a fix with a heading, on a floor without " \
+               "stray light)"
+    tested, dark, untested = fix.verify
+    took = "" if fix.verify_us is None else f" in {fix.verify_us / US_PER_MS:.1f} ms"
+    return f"{tested} LEDs tested{took}: {dark} dark, {untested} left untested"
+
+
+def _plan_row(plan: FaultPlan) -> str:
+    faults = "; ".join(" ".join(f"{k}={v}" for k, v in f.to_mapping().items()) for f in plan.faults)
+    return f"seed {plan.seed}, " + (faults or "no faults") + " (the reference is not checked)"
+
+
 def table(report: Report) -> str:
     """The human-readable form of one report."""
     fix, pitch = report.fix, report.board.matrix.pitch_mm
@@ -133,6 +174,18 @@ def table(report: Report) -> str:
     scan = "-" if fix.scan_us is None else f"{fix.scan_us / US_PER_MS:.1f} ms (device-timed)"
     rows.append(("scan time", scan))
     rows.append(("radio retries", _fmt(fix.retries, 0)))
+    rows.append(("recal", _fmt(fix.recal if fix.ok else None, 0)))
+    checks = zip(CHECK_FRAME_NAMES, fix.checks or (), strict=False)
+    rows.append(("check frames", "-" if fix.checks is None else
+                 "LDRs lit " + ", ".join(f"{bits:02x} ({name.replace('_', ' ')})" for name, bits in checks)))
+    if fix.ok:
+        unused = _ldrs(fix.faults)
+        rows.append(("faults", "none" if not unused else
+                     f"LDR {', '.join(map(str, unused))} untrustworthy, not used"))
+    if report.verify:
+        rows.append(("verify", _verify_row(report)))
+    if report.plan is not None:
+        rows.append(("fault plan", _plan_row(report.plan)))
     if report.reference is not None:
         rows.append(("reference", report.reference))
     width = max(len(k) for k, _ in rows)
@@ -144,6 +197,13 @@ def table(report: Report) -> str:
         point = "-" if s.point is None else f"{s.point[0]:.3f}, {s.point[1]:.3f}"
         used = "yes" if fix.used >> s.index & 1 else ""
         lines.append(f"{s.index:>3}  {s.status:<9}  {led:<13}  {s.count:>4}  {point:<15}  {used}")
+    if fix.findings:  # one row per FLT line: the check frames' findings, then VERIFY's dark LEDs
+        lines.append("")
+        lines.append("LDR  finding      where (x, y) / LED")
+        for f in fix.findings:
+            where = f"LED {f.led[0]},{f.led[1]}" if f.led is not None else \
+                "-" if f.point is None else f"{f.point[0]:.3f}, {f.point[1]:.3f}"
+            lines.append(f"{f.index:>3}  {f.kind:<11}  {where}")
     return "\n".join(lines)
 
 

@@ -20,11 +20,16 @@ from matplotlib.colors import to_hex
 
 from ledloc.board import Board
 from ledloc.canbus import ACK_BIT
+from ledloc.faults import LatchStuck
 from ledloc.floorplot import ESTIMATE_COLOUR, TRUE_COLOUR
+from ledloc.localize import default_pose
 from ledloc.locate import CHECK_FRAMES
 from ledloc.oracle import Reference, accuracy_bound
 from ledloc.paths import REPO_ROOT
+from ledloc.reference.faults import led_effect, sure_seers
+from ledloc.reference.geometry import Scene
 from ledloc.vcd import read_vcd
+from ledloc.wiring import LATCH_BITS
 
 TIMEOUT_S = 120
 SEMVER = re.compile(r"\d+\.\d+\.\d+")
@@ -57,7 +62,7 @@ HELP = {
     "bench": (["bench"], ["--board", "--runs", "--fixes", "--json"]),
     "trace": (["trace"], ["--board", "--pose", "--strategy", "--estimator", "--vcd", "--radio-log"]),
     "localize": (["localize"], ["--board", "--pose", "--random", "--strategy", "--estimator", "--json",
-                                "--png", "--port"]),
+                                "--png", "--port", "--verify", "--faults"]),
     "identify": (["identify"], ["--board", "--port"]),
     "emulate": (["emulate"], ["--board", "--fast", "pose X,Y,HEADING"]),
 }
@@ -102,6 +107,7 @@ FAILURES = {
     "pose-and-random": (["localize", "--pose", "7,7,0", "--random", "3"], "--random"),
     "random-on-a-real-floor": (["localize", "--random", "3", "--port", "/dev/null"], "--random"),
     "random-zero": (["localize", "--random", "0"], "--random"),
+    "faults-on-a-real-floor": (["localize", "--faults", "plan.toml", "--port", "/dev/null"], "--port"),
     "trace-malformed-pose": (["trace", "--pose", "x"], "--pose"),
     "bench-zero-runs": (["bench", "--runs", "0"], "--runs"),
 }
@@ -145,6 +151,10 @@ def test_localize_json_reports_the_fix_beside_the_true_pose(board: Board) -> Non
     assert out["error_pitch"] <= accuracy_bound(Reference.of(board))
     assert len(out["sensors"]) == board.robot.sensor_count
     assert 0 < out["scan_ms"] <= board.timing.scan_budget_ms
+    assert out["recal"] == 0 and out["verify"] is None and out["fault_plan"] is None
+    assert {"floor_lit", "floor_dark"} <= set(out["checks"])
+    assert set(out["faults"]) <= {f["ldr"] for f in out["findings"]}, "an LDR left out has a finding"
+    assert not any(s["used"] for s in out["sensors"] if s["ldr"] in out["faults"])
 
 
 @pytest.mark.emulator_only
@@ -176,6 +186,120 @@ def test_localize_png_of_a_failed_fix_has_no_estimate(board: Board, tmp_path: Pa
     colours = png_colours(png)
     assert colour_pixels(colours, ESTIMATE_COLOUR) == 0
     assert colour_pixels(colours, "#d0d0d0") > board.matrix.rows * board.matrix.cols, "every LED drawn"
+
+
+def table_rows(stdout: str) -> dict[str, str]:
+    """The key/value rows of a localize table (its second block, after the scanner line)."""
+    return dict(re.fullmatch(r"(\S+(?: \S+)?)\s{2,}(.+)", row).groups()
+                for row in stdout.split("\n\n")[1].splitlines())
+
+
+def findings_rows(stdout: str) -> list[list[str]]:
+    """The findings block of a localize table: one row per FLT line, split on two spaces or more."""
+    blocks = [b for b in stdout.split("\n\n") if b.startswith("LDR  finding")]
+    assert len(blocks) <= 1, stdout
+    return [re.split(r"\s{2,}", row.strip()) for row in blocks[0].splitlines()[1:]] if blocks else []
+
+
+def stuck_high_near_the_default_pose(board: Board) -> tuple[LatchStuck, list[int]]:
+    """A 74HC574 output stuck HIGH whose LEDs (its row in every decoder phase) an LDR at the default
+    pose is sure to see, and those LDRs: on rev-a latch 1 Q0, row 8 columns 0..7, seen by LDR 4 (on a
+    board where none sees that one, the first output, in wiring order, that one does)."""
+    model, pose = Reference.of(board).model, default_pose(board)
+    outputs = [(1, 0)] + [(k, b) for k in range(len(board.matrix.latches)) for b in range(LATCH_BITS)]
+    for latch, bit in outputs:
+        if latch >= len(board.matrix.latches):
+            continue
+        fault = LatchStuck(latch=latch, bit=bit, level=1)
+        seers = [int(k) for k in np.flatnonzero(sure_seers(model, pose, led_effect(board, fault)[1]))]
+        if seers:
+            return fault, seers
+    pytest.skip(f"no LDR at the default pose is sure to see any latch output of {board.revision}")
+
+
+PLAN_SEED = 7
+
+
+def write_plan(path: Path, fault: LatchStuck) -> Path:
+    path.write_text(f"seed = {PLAN_SEED}\n[[fault]]\nkind = \"latch-stuck\"\nlatch = {fault.latch}\n"
+                    f"bit = {fault.bit}\nlevel = {fault.level}\n")
+    return path
+
+
+@pytest.mark.emulator_only
+def test_localize_with_a_latch_output_stuck_high_reports_stray_light(board: Board, tmp_path: Path) -> None:
+    """An LED that stays on under an LDR: LOC ends in ERR FAULT stray-light (no fix: exit 2), an FLT
+    line names every LDR the optics say is sure to see the stuck LEDs, where the fix put it (within
+    the accuracy bound of the LDR), and the bench ran with the plan's seed."""
+    fault, seers = stuck_high_near_the_default_pose(board)
+    plan = write_plan(tmp_path / "stuck.toml", fault)
+    done = ledloc("localize", "--board", str(board.path), "--faults", str(plan))
+    assert done.returncode == 2, done.stderr
+    rows = table_rows(done.stdout)
+    assert rows["status"] == "stray-light  (ERR FAULT stray-light)"
+    assert f"seed {PLAN_SEED}" in done.stdout.splitlines()[0] and f"seed {PLAN_SEED}," in rows["fault plan"]
+    assert "reference" not in rows, "the reference models a sound floor: it is not checked under faults"
+    stray = {int(r[0]) for r in findings_rows(done.stdout) if r[1] == "stray-light"}
+    assert set(seers) <= stray, (seers, done.stdout)
+
+    code, out = localize_json("--board", str(board.path), "--faults", str(plan))
+    assert code == 2 and out["status"] == "stray-light" and out["estimate"] is None
+    assert out["fault_plan"] == {"seed": PLAN_SEED, "fault": [fault.to_mapping()]}
+    assert {f["ldr"] for f in out["findings"] if f["kind"] == "stray-light"} == stray
+    truth = Scene.from_board(board).sensor_positions(default_pose(board))
+    bound = accuracy_bound(Reference.of(board))
+    for f in out["findings"]:
+        assert f["point"] is not None and math.dist(f["point"], truth[f["ldr"]]) <= bound, f
+
+
+BAD_PLANS = {
+    "unknown-fault-key": ('seed = 7\n[[fault]]\nkind = "latch-stuck"\nlatch = 1\nbitt = 0\n', "bitt"),
+    "unknown-plan-key": ('sede = 7\n[[fault]]\nkind = "latch-stuck"\n', "sede"),
+    "out-of-range-value": ('seed = 7\n[[fault]]\nkind = "latch-stuck"\nlevel = 2\n', "level"),
+    "unknown-kind": ('[[fault]]\nkind = "gremlins"\n', "gremlins"),
+    "not-toml": ("seed = \n", "not valid TOML"),
+}
+
+
+@pytest.mark.parametrize(("text", "named"), BAD_PLANS.values(), ids=BAD_PLANS.keys())
+def test_a_malformed_fault_plan_exits_2_naming_the_bad_key(tmp_path: Path, text: str, named: str) -> None:
+    plan = tmp_path / "bad.toml"
+    plan.write_text(text)
+    done = ledloc("localize", "--faults", str(plan))
+    assert done.returncode == 2
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and named in lines[0] and str(plan) in lines[0], done.stderr
+    assert "Traceback" not in done.stderr and done.stdout == ""
+
+
+def test_a_seed_other_than_the_plans_is_refused(tmp_path: Path) -> None:
+    plan = write_plan(tmp_path / "plan.toml", LatchStuck())
+    done = ledloc("localize", "--faults", str(plan), "--seed", str(PLAN_SEED + 1))
+    assert done.returncode == 1
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and "--seed" in lines[0] and str(PLAN_SEED) in lines[0], done.stderr
+    assert done.stdout == ""
+
+
+VERIFY_ROW = re.compile(r"(\d+) LEDs tested in [\d.]+ ms: (\d+) dark, (\d+) left untested")
+
+
+@pytest.mark.emulator_only
+def test_localize_verify_reports_the_leds_it_tested(board: Board) -> None:
+    """On a sound floor at the default pose LOC VERIFY tests some LEDs and finds none dark; the fix
+    still agrees with the reference; the JSON says the same as the table (same seed, same run)."""
+    done = ledloc("localize", "--board", str(board.path), "--verify")
+    assert done.returncode == 0, done.stderr
+    rows = table_rows(done.stdout)
+    assert rows["status"] == "ok" and rows["reference"] == "agrees"
+    tested, dark, untested = (int(v) for v in VERIFY_ROW.fullmatch(rows["verify"]).groups())
+    assert tested >= 1 and dark == 0
+    assert not [r for r in findings_rows(done.stdout) if r[1] == "dark-led"]
+    code, out = localize_json("--board", str(board.path), "--verify")
+    assert code == 0
+    verify = out["verify"]
+    assert (verify["tested"], verify["dark"], verify["untested"]) == (tested, dark, untested)
+    assert verify["ms"] > 0
 
 
 def png_colours(path: Path) -> np.ndarray:
