@@ -125,32 +125,32 @@ def _index(kind: str, name: str, value: int, count: int, what: str) -> None:
 
 
 @dataclass(frozen=True)
-class RadioLoss(Fault):
-    """Each packet on the air is lost with this probability, independently."""
+class _PacketOdds(Fault):
+    """A fault that hits each packet on the air independently with ``probability``."""
 
-    kind: ClassVar[str] = "radio-loss"
     touches: ClassVar[str] = "air"
     probability: float = 0.0
 
     def check(self, board: Board) -> None:
         super().check(board)
         _probability(self.kind, "probability", self.probability)
+
+
+@dataclass(frozen=True)
+class RadioLoss(_PacketOdds):
+    """Each packet on the air is lost with this probability, independently."""
+
+    kind: ClassVar[str] = "radio-loss"
 
     def impose(self, state: FaultState, board: Board) -> None:
         state.survive *= 1.0 - self.probability
 
 
 @dataclass(frozen=True)
-class RadioCorrupt(Fault):
+class RadioCorrupt(_PacketOdds):
     """Each packet arrives with a bad CRC with this probability (the receiver drops it)."""
 
     kind: ClassVar[str] = "radio-corrupt"
-    touches: ClassVar[str] = "air"
-    probability: float = 0.0
-
-    def check(self, board: Board) -> None:
-        super().check(board)
-        _probability(self.kind, "probability", self.probability)
 
     def impose(self, state: FaultState, board: Board) -> None:
         state.intact *= 1.0 - self.probability
@@ -286,31 +286,35 @@ class LdrNoise(Fault):
 
 
 @dataclass(frozen=True)
-class LdrDead(Fault):
-    """LDR ``sensor`` is open (a broken lead or cell): the divider holds only the fixed resistor."""
+class _SensorFault(Fault):
+    """A fault of one LDR, ``sensor``."""
 
-    kind: ClassVar[str] = "ldr-dead"
     sensor: int = 0
 
     def check(self, board: Board) -> None:
         super().check(board)
         _index(self.kind, "sensor", self.sensor, board.robot.sensor_count, "sensor")
+
+
+@dataclass(frozen=True)
+class LdrDead(_SensorFault):
+    """LDR ``sensor`` is open (a broken lead or cell): the divider holds only the fixed resistor."""
+
+    kind: ClassVar[str] = "ldr-dead"
 
     def impose(self, state: FaultState, board: Board) -> None:
         state.add(LDR_PART, "dead", str(self.sensor))
 
 
 @dataclass(frozen=True)
-class LdrStuck(Fault):
+class LdrStuck(_SensorFault):
     """LDR ``sensor`` keeps the resistance ``ohm`` whatever the light (a cracked or shorted cell)."""
 
     kind: ClassVar[str] = "ldr-stuck"
-    sensor: int = 0
     ohm: float = 1000.0
 
     def check(self, board: Board) -> None:
         super().check(board)
-        _index(self.kind, "sensor", self.sensor, board.robot.sensor_count, "sensor")
         if not (math.isfinite(self.ohm) and self.ohm > 0):
             raise FaultPlanError(f"{self.kind}: ohm must be > 0, got {self.ohm!r}")
 
