@@ -112,10 +112,10 @@ HEXES := $(SCANNER_ELF:.elf=.hex) $(ROBOT_ELF:.elf=.hex)
 # -mcall-prologues: register saves through shared prologue/epilogue routines instead of inline
 # push/pop sequences (~1.5 KB less flash on the scanner's float-heavy estimators; interrupt
 # handlers keep their own inline saves, so the refresh ISR's timing does not change).
-CFLAGS_COMMON := -std=c11 -Wall -Wextra -Werror -Os -mcall-prologues -gdwarf-2 -ffunction-sections -fdata-sections \
+CFLAGS_COMMON := -std=c11 -Wall -Wextra -Werror -Os -mcall-prologues -mrelax -gdwarf-2 -ffunction-sections -fdata-sections \
                  -Icommon -I$(GEN_DIR) -idirafter $(SIMAVR_INC) -include board.h -MMD -MP \
                  $(EXTRA_CFLAGS)
-LDFLAGS_COMMON := -Wl,--gc-sections -Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000
+LDFLAGS_COMMON := -mrelax -Wl,--gc-sections -Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000
 # .mmcu must stay out of the flash image. The link also gets the text region's length: the flash below
 # the board's bootloader (board.mk <ROLE>_PROGRAM_BYTES), so an image that would overwrite it fails to link.
 HEX_SECTIONS := -j .text -j .data

@@ -260,6 +260,8 @@ static scan_end_t scan(const locate_request_t *req, radio_stopwatch_t *sw, locat
         if (end != SCAN_DONE)
             return end;
         checks->lit[c] = reply.lit_bits;
+        if (c == CHECK_DARK)
+            memcpy(checks->dark_raw, reply.raw, sizeof checks->dark_raw);
         if (c == CHECK_DARK && reply.lit_bits)
             checks->shown = CHECK_MAX_FRAMES; /* light on the dark floor: whose? */
     }
@@ -320,7 +322,7 @@ static void put_sensors(const search_result_t *res, const est_input_t *in)
  * enough for every LDR to settle from full-duty light, so the next command starts as after a
  * multiplexed frame. */
 static bool verify_leds(const est_result_t *fix, const est_ring_t *ring, const check_findings_t *findings,
-                        radio_stopwatch_t *sw, locate_cost_t *cost)
+                        const check_readings_t *checks, radio_stopwatch_t *sw, locate_cost_t *cost)
 {
     frame_t pattern;
     radio_reply_t reply;
@@ -337,7 +339,7 @@ static bool verify_leds(const est_result_t *fix, const est_ring_t *ring, const c
             hostproto_error_P(PSTR("ROBOT"), PSTR("reset"));
         if (end != SCAN_DONE)
             return false;
-        verify_feed(&verify, reply.lit_bits);
+        verify_feed(&verify, reply.raw, checks->dark_raw);
     }
     blank_floor();
     radio_stopwatch_wait_until(sw, radio_stopwatch_us(sw) + VERIFY_HOLD_US);
@@ -442,7 +444,7 @@ void locate_cmd(hostproto_args_t *args)
     uint32_t t_us = radio_stopwatch_us(&sw);
     bool verified = req.verify && status == EST_OK && fix.has_heading && !findings.ambient && !findings.stray;
     /* Blind LDRs are verified too: one that sees a test LED works, and the LEDs around it are dark. */
-    if (verified && !verify_leds(&fix, &ring, &findings, &sw, &cost))
+    if (verified && !verify_leds(&fix, &ring, &findings, &checks, &sw, &cost))
         return;
     if (verified)
         findings.blind &= (uint8_t)~verify_seeing(&verify);

@@ -3,6 +3,9 @@
 
 #include "display.h"
 #include "geometry.h"
+#include "radio.h"
+
+#include <math.h>
 
 #include <string.h>
 
@@ -13,19 +16,19 @@ static __attribute__((noinline)) float dist2(uint16_t led, geo_vec_t p)
     return geo_norm2(geo_sub(geo_vec((float)(led % FRAME_COLS), (float)(led / FRAME_COLS)), p));
 }
 
-#define VERIFY_JUDGE2 (VERIFY_JUDGE_PITCH * VERIFY_JUDGE_PITCH)
+#define VERIFY_CANDIDATE2 (VERIFY_CANDIDATE_PITCH * VERIFY_CANDIDATE_PITCH)
 #define VERIFY_APART2 (VERIFY_APART_PITCH * VERIFY_APART_PITCH)
 #define VERIFY_PROBE2 (VERIFY_PROBE_PITCH * VERIFY_PROBE_PITCH)
 
 /* The grid lines within r of x: lo..hi, clipped to 0..n-1 (x may lie off the floor). */
 static void span(float x, int16_t n, int16_t *lo, int16_t *hi)
 {
-    int16_t a = (int16_t)(x - VERIFY_JUDGE_PITCH), b = (int16_t)(x + VERIFY_JUDGE_PITCH) + 1;
+    int16_t a = (int16_t)(x - VERIFY_CANDIDATE_PITCH), b = (int16_t)(x + VERIFY_CANDIDATE_PITCH) + 1;
     *lo = a < 0 ? 0 : a; /* truncation rounds negatives up: a - 1 is never needed, 0 is the floor's edge */
     *hi = b >= n ? (int16_t)(n - 1) : b;
 }
 
-/* Add the LEDs within VERIFY_JUDGE_PITCH of p for LDR k (not `alive`, an LED it decoded alone). */
+/* Add the LEDs within VERIFY_CANDIDATE_PITCH of p for LDR k (not `alive`, an LED it decoded alone). */
 static void add_around(verify_t *v, uint8_t k, geo_vec_t p, uint16_t alive)
 {
     int16_t r0, r1, c0, c1;
@@ -34,7 +37,7 @@ static void add_around(verify_t *v, uint8_t k, geo_vec_t p, uint16_t alive)
     for (int16_t r = r0; r <= r1; r++) {
         for (int16_t c = c0; c <= c1; c++) {
             uint16_t led = FRAME_LED_INDEX(r, c);
-            if (led == alive || dist2(led, p) > VERIFY_JUDGE2)
+            if (led == alive || dist2(led, p) > VERIFY_CANDIDATE2)
                 continue;
             if (v->n == VERIFY_MAX_ITEMS) {
                 v->untested++;
@@ -122,16 +125,38 @@ bool verify_next(verify_t *v, frame_t *pattern, uint8_t *phase)
     return v->lit != 0 || next_probe(v, pattern, phase);
 }
 
-void verify_feed(verify_t *v, uint8_t lit_bits)
+/* R_fixed x an LDR's conductance for its raw level (ADC counts of the divider): ldr-to-gnd reads
+ * V = AVCC R / (R + R_fixed), so R_fixed / R = (max - raw) / raw; ldr-to-avcc the inverse. */
+#define VERIFY_ADC_MAX 1023.0f
+static float relative_conductance(uint16_t raw)
 {
-    if (v->probing && (lit_bits >> v->probe_owner & 1u)) {
+    float level = (float)raw, rest = VERIFY_ADC_MAX - level;
+#if LDR_MORE_LIGHT_IS_HIGHER
+    return rest > 0.0f ? level / rest : INFINITY;
+#else
+    return level > 0.0f ? rest / level : INFINITY;
+#endif
+}
+
+/* Did LDR k see light above its dark-floor level? A failed conversion is no evidence of darkness:
+ * counted as seen, so nothing is reported on it. */
+static bool sees(uint8_t k, const uint16_t *raw, const uint16_t *dark_raw)
+{
+    if (raw[k] == RADIO_RAW_INVALID || dark_raw[k] == RADIO_RAW_INVALID)
+        return true;
+    return relative_conductance(raw[k]) - relative_conductance(dark_raw[k]) >= (float)VERIFY_SENSE_REL;
+}
+
+void verify_feed(verify_t *v, const uint16_t *raw, const uint16_t *dark_raw)
+{
+    if (v->probing && sees(v->probe_owner, raw, dark_raw)) {
         v->probe_seen |= (uint8_t)(1u << v->probe_owner);
         v->probe_owner++; /* it works: on to the next */
         v->probe_phase = 0;
     }
     for (uint8_t i = 0; i < v->n; i++)
         if (v->lit & (1ul << i))
-            v->item[i].state = (lit_bits >> v->item[i].owner & 1u) ? VERIFY_SEEN : VERIFY_DARK;
+            v->item[i].state = sees(v->item[i].owner, raw, dark_raw) ? VERIFY_SEEN : VERIFY_DARK;
     v->lit = 0;
 }
 

@@ -3,15 +3,16 @@
  *
  * A search cannot tell a dead LED (an open LED, a dead column transistor, a 74HC574 output stuck
  * LOW) from an LED out of an LDR's reach: the LDR sees the LEDs around the dead one and the decode
- * shifts a little, silently. Verification lights, after a fix, every LED within VERIFY_JUDGE_PITCH of
- * each LDR's fitted place alone in its decoder phase, held at full duty (display_show_held: the
- * decoder stays on that phase, so the LED gives eight times the light of a multiplexed frame).
- * At full duty an LED closer than VERIFY_SURE_FULL_PITCH is seen for sure (its conductance step
- * reaches the decision band's upper edge, the same edge frame_hold.h uses); the fitted place is
- * within VERIFY_FIT_ERROR_PITCH of the LDR, so an LED within VERIFY_JUDGE_PITCH of it that its LDR
- * does not see is dark: reported, not guessed. Frames light several LEDs at once, one per LDR, in one
- * phase, each at least VERIFY_APART_PITCH from every other LDR lit for (beyond the full-duty reach,
- * where an LED adds less than the band's lower edge), so no LDR sees another's LED.
+ * shifts a little, silently. Verification lights, after a fix, each LED within VERIFY_CANDIDATE_PITCH
+ * of an LDR's fitted place — every LED that LDR may be sure to see in a scan, wherever within the
+ * fit's error it is — alone in its decoder phase, held at full duty (display_show_held: eight times
+ * the light of a multiplexed frame), and reads the LDR's level, not its lit bit: the LED is seen when
+ * the LDR's relative conductance R_fixed G rose by VERIFY_SENSE_REL over its level on the dark floor
+ * (the check frame's). That sees an LED for sure within VERIFY_SURE_FULL_PITCH (a rise of twice the
+ * threshold), never beyond VERIFY_REACH_FULL_PITCH (half of it). Every candidate lies within the sure
+ * reach of its LDR (a static assertion below), so an LED its LDR does not see is dark: reported, not
+ * guessed. Frames light several LEDs at once, one per LDR, in one phase, each at least
+ * VERIFY_APART_PITCH from every other LDR lit for, so no LDR sees another's LED.
  *
  * All constants are computed at compile time from the board's optics and LDR model (ldr_model.h),
  * like the frame hold; the fit error allowance is measured: 1600 LDR places of 200 random rev-a
@@ -23,7 +24,7 @@
  * it did not see are dark (a dead column under it, a latch output stuck LOW).
  *
  * The plan is a pure state machine like search.h: verify_plan(), then
- *     while (verify_next(&v, &pattern, &phase)) { show held, sample; verify_feed(&v, lit_bits); }
+ *     while (verify_next(&v, &pattern, &phase)) { show held, sample; verify_feed(&v, &reply); }
  * and the items' states say which LEDs are dark.
  */
 #ifndef LEDLOC_SCANNER_VERIFY_H
@@ -57,28 +58,36 @@
                                       / VERIFY_LUX_FOR_G(g), 2.0 / (VERIFY_M + 3.0))                     \
                     - VERIFY_H_M * VERIFY_H_M)                                                   \
      * FRAME_HOLD_MM_PER_M / BOARD_MATRIX_PITCH_MM)
-#define VERIFY_SURE_FULL_PITCH  VERIFY_REACH_FOR_G(FRAME_HOLD_G_HI) /* seen for sure within */
-#define VERIFY_REACH_FULL_PITCH VERIFY_REACH_FOR_G(FRAME_HOLD_G_LO) /* never seen beyond */
+/* The level that says "seen": a rise of relative conductance by a quarter of the robot's lit step. */
+#define VERIFY_SENSE_REL (LDR_STEP_REL / 4.0)
+#define VERIFY_G_SENSE(times) (LDR_G_OFF + (times) * VERIFY_SENSE_REL / BOARD_LDR_R_FIXED_OHM)
+#define VERIFY_SURE_FULL_PITCH  VERIFY_REACH_FOR_G(VERIFY_G_SENSE(2.0)) /* seen for sure within */
+#define VERIFY_REACH_FULL_PITCH VERIFY_REACH_FOR_G(VERIFY_G_SENSE(0.5)) /* never seen beyond */
+/* What a scan's multiplexed frame shows for sure (the band's upper edge, FRAME_HOLD_G_HI, is an
+ * average over the refresh): the steady conductance of the LED's light while on, LDR_G_AVG inverted. */
+#define VERIFY_G_ON_OF_AVG(g) (((g) * (LDR_W_ON + LDR_W_OFF) - LDR_W_OFF * LDR_G_OFF) / LDR_W_ON)
+#define VERIFY_SCAN_SURE_PITCH VERIFY_REACH_FOR_G(VERIFY_G_ON_OF_AVG(FRAME_HOLD_G_HI))
 #define VERIFY_FIT_ERROR_PITCH  0.25
-#define VERIFY_JUDGE_PITCH ((float)(VERIFY_SURE_FULL_PITCH - VERIFY_FIT_ERROR_PITCH))
+#define VERIFY_CANDIDATE_PITCH ((float)(VERIFY_SCAN_SURE_PITCH + VERIFY_FIT_ERROR_PITCH))
 #define VERIFY_APART_PITCH ((float)(VERIFY_REACH_FULL_PITCH + VERIFY_FIT_ERROR_PITCH))
 /* A probe lights every LED of one phase this close to a blind LDR's fitted place: all that it would
  * see for sure at full duty wherever within the fit error it is. */
 #define VERIFY_PROBE_PITCH ((float)(VERIFY_SURE_FULL_PITCH + VERIFY_FIT_ERROR_PITCH))
 
-/* A verification frame's hold: an LDR must rise past the threshold under an LED it sees for sure at
- * full duty (tau_rise towards at least the band's upper edge) and fall below it from the brightest
- * full-duty light (an LED right under it) when its LED is dark (tau_decay towards at most the lower
- * edge): ldr_model.h's model, as frame_hold.h does for multiplexed frames. */
+/* A verification frame's hold: an LDR must rise past the sense level under an LED it sees for sure
+ * (tau_rise towards at least twice it) and fall below it from the brightest full-duty light (an LED
+ * right under it) towards at most half of it when its LED is dark (tau_decay): ldr_model.h's model,
+ * as frame_hold.h does for multiplexed frames. */
 #define VERIFY_G_MAX LDR_MODEL_G(BOARD_OPTICS_AMBIENT_LUX + FRAME_HOLD_MAX_ON_LUX)
 #define VERIFY_RISE_MS \
-    (BOARD_LDR_TAU_RISE_MS * __builtin_log((FRAME_HOLD_G_HI - LDR_G_OFF) / (FRAME_HOLD_G_HI - LDR_G_THRESHOLD)))
+    (BOARD_LDR_TAU_RISE_MS * __builtin_log((VERIFY_G_SENSE(2.0) - LDR_G_OFF) / (VERIFY_G_SENSE(2.0) - VERIFY_G_SENSE(1.0))))
 #define VERIFY_FALL_MS \
-    (BOARD_LDR_TAU_DECAY_MS * __builtin_log((VERIFY_G_MAX - FRAME_HOLD_G_LO) / (LDR_G_THRESHOLD - FRAME_HOLD_G_LO)))
+    (BOARD_LDR_TAU_DECAY_MS * __builtin_log((VERIFY_G_MAX - VERIFY_G_SENSE(0.5)) / (VERIFY_G_SENSE(1.0) - VERIFY_G_SENSE(0.5))))
 enum { VERIFY_HOLD_MS = (int)(VERIFY_RISE_MS > VERIFY_FALL_MS ? VERIFY_RISE_MS : VERIFY_FALL_MS) + 1 };
 #define VERIFY_HOLD_US ((unsigned long)VERIFY_HOLD_MS * 1000UL)
 
-_Static_assert(VERIFY_JUDGE_PITCH > 0.5f, "verify: the board's full-duty reach leaves no LED to judge");
+_Static_assert(VERIFY_CANDIDATE_PITCH + VERIFY_FIT_ERROR_PITCH <= VERIFY_SURE_FULL_PITCH,
+               "verify: an LED an LDR may see for sure in a scan must be seen for sure at full duty");
 _Static_assert(VERIFY_HOLD_MS >= 1 && VERIFY_HOLD_MS <= 2000, "verify: hold outside 1..2000 ms");
 
 /* ---------------------------------------------------------------- the plan */
@@ -108,15 +117,15 @@ typedef struct {
     geo_vec_t at[SEARCH_SENSORS]; /* the LDRs' fitted places */
 } verify_t;
 
-/* The LEDs to test around a fix with a heading: every LED within VERIFY_JUDGE_PITCH of an LDR not in
+/* The LEDs to test around a fix with a heading: every LED within VERIFY_CANDIDATE_PITCH of an LDR not in
  * skip, but the one LED an LDR decoded alone (FOUND: it saw it, so it is alive); the LDRs in probe are
  * probed if they see none. */
 void verify_plan(verify_t *v, const est_result_t *fix, const est_ring_t *ring, const search_result_t *res,
                  uint8_t skip, uint8_t probe);
 /* The next frame: the LEDs to light and the decoder phase to hold; false when every item is done. */
 bool verify_next(verify_t *v, frame_t *pattern, uint8_t *phase);
-/* The robot's bits for that frame. */
-void verify_feed(verify_t *v, uint8_t lit_bits);
+/* The robot's levels for that frame, and on the dark floor (raw ADC counts, check frame). */
+void verify_feed(verify_t *v, const uint16_t *raw, const uint16_t *dark_raw);
 /* Items found dark by LDRs not in `except`. */
 uint8_t verify_dark_count(const verify_t *v, uint8_t except);
 /* Bit k: LDR k saw one of its test LEDs or a probe (so it works). */
