@@ -8,10 +8,10 @@
  * fit's error it is — alone in its decoder phase, held at full duty (display_show_held: eight times
  * the light of a multiplexed frame), and reads the LDR's level, not its lit bit: the LED is seen when
  * the LDR's relative conductance R_fixed G rose by VERIFY_SENSE_REL over its level on the dark floor
- * (the check frame's). That sees an LED for sure within VERIFY_SURE_FULL_PITCH (a rise of twice the
- * threshold), never beyond VERIFY_REACH_FULL_PITCH (half of it). Every candidate lies within the sure
- * reach of its LDR (a static assertion below), so an LED its LDR does not see is dark: reported, not
- * guessed. Frames light several LEDs at once, one per LDR, in one phase, each at least
+ * (the check frame's). The level is chosen so that an LED is seen for sure within
+ * VERIFY_SURE_FULL_PITCH (a rise of twice it) — every candidate's distance plus the fit error — and
+ * never beyond VERIFY_REACH_FULL_PITCH (half of it), so an LED its LDR does not see is dark:
+ * reported, not guessed. Frames light several LEDs at once, one per LDR, in one phase, each at least
  * VERIFY_APART_PITCH from every other LDR lit for, so no LDR sees another's LED.
  *
  * All constants are computed at compile time from the board's optics and LDR model (ldr_model.h),
@@ -58,17 +58,26 @@
                                       / VERIFY_LUX_FOR_G(g), 2.0 / (VERIFY_M + 3.0))                     \
                     - VERIFY_H_M * VERIFY_H_M)                                                   \
      * FRAME_HOLD_MM_PER_M / BOARD_MATRIX_PITCH_MM)
-/* The level that says "seen": a rise of relative conductance by a quarter of the robot's lit step. */
-#define VERIFY_SENSE_REL (LDR_STEP_REL / 4.0)
-#define VERIFY_G_SENSE(times) (LDR_G_OFF + (times) * VERIFY_SENSE_REL / BOARD_LDR_R_FIXED_OHM)
-#define VERIFY_SURE_FULL_PITCH  VERIFY_REACH_FOR_G(VERIFY_G_SENSE(2.0)) /* seen for sure within */
-#define VERIFY_REACH_FULL_PITCH VERIFY_REACH_FOR_G(VERIFY_G_SENSE(0.5)) /* never seen beyond */
+/* The illuminance one LED on all the time gives at lateral offset r (pitches). */
+#define VERIFY_LUX_AT(r)                                                                         \
+    (BOARD_OPTICS_LED_INTENSITY_CD * __builtin_pow(VERIFY_H_M, VERIFY_M + 1.0)                    \
+     / __builtin_pow(((r) * BOARD_MATRIX_PITCH_MM / FRAME_HOLD_MM_PER_M) * ((r) * BOARD_MATRIX_PITCH_MM / FRAME_HOLD_MM_PER_M) \
+                         + VERIFY_H_M * VERIFY_H_M, (VERIFY_M + 3.0) / 2.0))
 /* What a scan's multiplexed frame shows for sure (the band's upper edge, FRAME_HOLD_G_HI, is an
  * average over the refresh): the steady conductance of the LED's light while on, LDR_G_AVG inverted. */
 #define VERIFY_G_ON_OF_AVG(g) (((g) * (LDR_W_ON + LDR_W_OFF) - LDR_W_OFF * LDR_G_OFF) / LDR_W_ON)
 #define VERIFY_SCAN_SURE_PITCH VERIFY_REACH_FOR_G(VERIFY_G_ON_OF_AVG(FRAME_HOLD_G_HI))
 #define VERIFY_FIT_ERROR_PITCH  0.25
 #define VERIFY_CANDIDATE_PITCH ((float)(VERIFY_SCAN_SURE_PITCH + VERIFY_FIT_ERROR_PITCH))
+/* The level that says "seen" is set so that every candidate is seen for sure wherever within the fit
+ * error the LDR is: at VERIFY_SURE_FULL_PITCH = candidate + fit error, one LED at full duty raises the
+ * relative conductance by twice it. The lower it is, the further an LED is seen (and the fewer can
+ * share a frame); this is the highest that still judges every candidate. */
+#define VERIFY_SURE_FULL_PITCH (VERIFY_SCAN_SURE_PITCH + 2.0 * VERIFY_FIT_ERROR_PITCH)
+#define VERIFY_SENSE_REL \
+    ((LDR_MODEL_G(BOARD_OPTICS_AMBIENT_LUX + VERIFY_LUX_AT(VERIFY_SURE_FULL_PITCH)) - LDR_G_OFF) * BOARD_LDR_R_FIXED_OHM / 2.0)
+#define VERIFY_G_SENSE(times) (LDR_G_OFF + (times) * VERIFY_SENSE_REL / BOARD_LDR_R_FIXED_OHM)
+#define VERIFY_REACH_FULL_PITCH VERIFY_REACH_FOR_G(VERIFY_G_SENSE(0.5)) /* never seen beyond */
 #define VERIFY_APART_PITCH ((float)(VERIFY_REACH_FULL_PITCH + VERIFY_FIT_ERROR_PITCH))
 /* A probe lights every LED of one phase this close to a blind LDR's fitted place: all that it would
  * see for sure at full duty wherever within the fit error it is. */
@@ -86,8 +95,12 @@
 enum { VERIFY_HOLD_MS = (int)(VERIFY_RISE_MS > VERIFY_FALL_MS ? VERIFY_RISE_MS : VERIFY_FALL_MS) + 1 };
 #define VERIFY_HOLD_US ((unsigned long)VERIFY_HOLD_MS * 1000UL)
 
-_Static_assert(VERIFY_CANDIDATE_PITCH + VERIFY_FIT_ERROR_PITCH <= VERIFY_SURE_FULL_PITCH,
-               "verify: an LED an LDR may see for sure in a scan must be seen for sure at full duty");
+/* The sense level in ADC counts at the dark level (both dividers read 1024 / (1 + R_fixed G) there,
+ * from the dark end): it must stand clear of the conversion's quantization and rounding. */
+#define VERIFY_S_OFF (BOARD_LDR_R_FIXED_OHM * LDR_G_OFF)
+#define VERIFY_SENSE_COUNTS (VERIFY_SENSE_REL * LDR_ADC_FULL_SCALE / ((1.0 + VERIFY_S_OFF) * (1.0 + VERIFY_S_OFF)))
+_Static_assert(VERIFY_SENSE_COUNTS >= 4.0, "verify: the board's LEDs are too dim at full duty to judge by level");
+_Static_assert(VERIFY_SENSE_REL < LDR_STEP_REL, "verify: the sense level must be below the lit step");
 _Static_assert(VERIFY_HOLD_MS >= 1 && VERIFY_HOLD_MS <= 2000, "verify: hold outside 1..2000 ms");
 
 /* ---------------------------------------------------------------- the plan */
