@@ -43,7 +43,6 @@ typedef enum {
 typedef struct {
     uint8_t shown;                /* CHECK_FRAMES, or CHECK_MAX_FRAMES with CHECK_SINKS_OFF */
     uint8_t lit[CHECK_MAX_FRAMES]; /* bit k: LDR k saw light */
-    uint16_t dark_raw[SEARCH_SENSORS]; /* the LDRs' levels on the dark floor (verify.h compares) */
 } check_readings_t;
 
 typedef struct {

@@ -260,8 +260,6 @@ static scan_end_t scan(const locate_request_t *req, radio_stopwatch_t *sw, locat
         if (end != SCAN_DONE)
             return end;
         checks->lit[c] = reply.lit_bits;
-        if (c == CHECK_DARK)
-            memcpy(checks->dark_raw, reply.raw, sizeof checks->dark_raw);
         if (c == CHECK_DARK && reply.lit_bits)
             checks->shown = CHECK_MAX_FRAMES; /* light on the dark floor: whose? */
     }
@@ -322,25 +320,26 @@ static void put_sensors(const search_result_t *res, const est_input_t *in)
  * enough for every LDR to settle from full-duty light, so the next command starts as after a
  * multiplexed frame. */
 static bool verify_leds(const est_result_t *fix, const est_ring_t *ring, const check_findings_t *findings,
-                        const check_readings_t *checks, radio_stopwatch_t *sw, locate_cost_t *cost)
+                        radio_stopwatch_t *sw, locate_cost_t *cost)
 {
     frame_t pattern;
     radio_reply_t reply;
     uint16_t frame;
     locate_showing_t held = { 0, VERIFY_HOLD_US };
     locate_cost_t own = { 0, 0, 0 }; /* show_us and radio_us stay the scan's; verify_us is the total */
+    scan_end_t end = SCAN_DONE;
     verify_plan(&verify, fix, ring, search_result(&search), (uint8_t)(findings->stuck | findings->stray),
                 findings->blind);
-    while (verify_next(&verify, &pattern, &held.phase)) {
-        scan_end_t end = show_and_sample(&pattern, held, sw, &own, &reply, &frame, NULL);
-        cost->retries = (uint16_t)(cost->retries + own.retries);
-        own.retries = 0;
-        if (end == SCAN_ROBOT_RESET)
-            hostproto_error_P(PSTR("ROBOT"), PSTR("reset"));
-        if (end != SCAN_DONE)
-            return false;
-        verify_feed(&verify, reply.raw, checks->dark_raw);
+    while (end == SCAN_DONE && verify_next(&verify, &pattern, &held.phase)) {
+        end = show_and_sample(&pattern, held, sw, &own, &reply, &frame, NULL);
+        if (end == SCAN_DONE)
+            verify_feed(&verify, reply.raw);
     }
+    cost->retries = (uint16_t)(cost->retries + own.retries);
+    if (end == SCAN_ROBOT_RESET)
+        hostproto_error_P(PSTR("ROBOT"), PSTR("reset"));
+    if (end != SCAN_DONE)
+        return false;
     blank_floor();
     radio_stopwatch_wait_until(sw, radio_stopwatch_us(sw) + VERIFY_HOLD_US);
     return true;
@@ -444,7 +443,7 @@ void locate_cmd(hostproto_args_t *args)
     uint32_t t_us = radio_stopwatch_us(&sw);
     bool verified = req.verify && status == EST_OK && fix.has_heading && !findings.ambient && !findings.stray;
     /* Blind LDRs are verified too: one that sees a test LED works, and the LEDs around it are dark. */
-    if (verified && !verify_leds(&fix, &ring, &findings, &checks, &sw, &cost))
+    if (verified && !verify_leds(&fix, &ring, &findings, &sw, &cost))
         return;
     if (verified)
         findings.blind &= (uint8_t)~verify_seeing(&verify);

@@ -102,6 +102,10 @@ bool verify_next(verify_t *v, frame_t *pattern, uint8_t *phase)
     frame_clear(pattern);
     v->lit = 0;
     v->probing = false;
+    if (!v->referenced) {
+        *phase = DISPLAY_ALL_PHASES;
+        return true;
+    }
     for (uint8_t i = 0; i < v->n; i++) {
         const verify_item_t *it = &v->item[i];
         if (it->state != VERIFY_PENDING)
@@ -147,8 +151,14 @@ static bool sees(uint8_t k, const uint16_t *raw, const uint16_t *dark_raw)
     return relative_conductance(raw[k]) - relative_conductance(dark_raw[k]) >= (float)VERIFY_SENSE_REL;
 }
 
-void verify_feed(verify_t *v, const uint16_t *raw, const uint16_t *dark_raw)
+void verify_feed(verify_t *v, const uint16_t *raw)
 {
+    const uint16_t *dark_raw = v->dark_raw;
+    if (!v->referenced) {
+        memcpy(v->dark_raw, raw, sizeof v->dark_raw);
+        v->referenced = true;
+        return;
+    }
     if (v->probing && sees(v->probe_owner, raw, dark_raw)) {
         v->probe_seen |= (uint8_t)(1u << v->probe_owner);
         v->probe_owner++; /* it works: on to the next */

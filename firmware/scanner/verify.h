@@ -8,7 +8,8 @@
  * fit's error it is — alone in its decoder phase, held at full duty (display_show_held: eight times
  * the light of a multiplexed frame), and reads the LDR's level, not its lit bit: the LED is seen when
  * the LDR's relative conductance R_fixed G rose by VERIFY_SENSE_REL over its level on the dark floor
- * (the check frame's). The level is chosen so that an LED is seen for sure within
+ * (the plan's first frame: dark, held VERIFY_HOLD_US — the fall below covers settling from any light —
+ * for the dark check frame is held only until the LDRs decide, not until they are back at dark). The level is chosen so that an LED is seen for sure within
  * VERIFY_SURE_FULL_PITCH (a rise of twice it) — every candidate's distance plus the fit error — and
  * never beyond VERIFY_REACH_FULL_PITCH (half of it), so an LED its LDR does not see is dark:
  * reported, not guessed. Frames light several LEDs at once, one per LDR, in one phase, each at least
@@ -126,6 +127,8 @@ typedef struct {
     uint8_t probe_seen;        /* LDRs that saw a probe */
     uint8_t probe_owner, probe_phase; /* the next probe frame's LDR and phase */
     bool probing;              /* the current frame is a probe of probe_owner */
+    bool referenced;           /* dark_raw holds the reference (the first frame's levels) */
+    uint16_t dark_raw[SEARCH_SENSORS]; /* the LDRs' levels on the settled dark floor */
     verify_item_t item[VERIFY_MAX_ITEMS];
     geo_vec_t at[SEARCH_SENSORS]; /* the LDRs' fitted places */
 } verify_t;
@@ -135,10 +138,11 @@ typedef struct {
  * probed if they see none. */
 void verify_plan(verify_t *v, const est_result_t *fix, const est_ring_t *ring, const search_result_t *res,
                  uint8_t skip, uint8_t probe);
-/* The next frame: the LEDs to light and the decoder phase to hold; false when every item is done. */
+/* The next frame: the LEDs to light and the decoder phase to hold (DISPLAY_ALL_PHASES for the first,
+ * dark reference frame); false when every item is done. */
 bool verify_next(verify_t *v, frame_t *pattern, uint8_t *phase);
-/* The robot's levels for that frame, and on the dark floor (raw ADC counts, check frame). */
-void verify_feed(verify_t *v, const uint16_t *raw, const uint16_t *dark_raw);
+/* The robot's levels for that frame (raw ADC counts). */
+void verify_feed(verify_t *v, const uint16_t *raw);
 /* Items found dark by LDRs not in `except`. */
 uint8_t verify_dark_count(const verify_t *v, uint8_t except);
 /* Bit k: LDR k saw one of its test LEDs or a probe (so it works). */

@@ -12,13 +12,16 @@ import pytest
 from ledloc.board import Board
 from ledloc.fault_survey import SURVEY_KINDS, draw_case, run_case
 from ledloc.localize import seeded_poses
-from ledloc.oracle import Reference
+from ledloc.locate import locate
+from ledloc.oracle import Reference, check_estimate
+from ledloc.rig import emulated_scanner
 
 pytestmark = pytest.mark.emulator_only
 
 CASES = 20  # per kind: one miss is 95 %
 REPORTED_AT_LEAST = 0.95
 SEED = 7
+SOUND_POSES = 10
 
 
 @pytest.mark.parametrize("kind", SURVEY_KINDS)
@@ -35,3 +38,15 @@ def test_a_hardware_fault_is_reported_where_it_affects_the_scan(board: Board, ki
     assert len(affected) - len(missed) >= REPORTED_AT_LEAST * len(affected), (
         f"{kind}: reported {len(affected) - len(missed)} of {len(affected)} affected poses "
         f"(seed {SEED}); missed: {missed}")
+
+
+def test_a_sound_floor_verifies_clean(board: Board) -> None:
+    """No finding on a sound floor: every LED VERIFY tests is seen, the fix agrees with the reference."""
+    ref = Reference.of(board)
+    with emulated_scanner(board) as (bench, client):
+        for pose in seeded_poses(board, SOUND_POSES, SEED):
+            bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
+            fix = locate(client, board, verify=True)
+            assert fix.ok and fix.verify is not None, f"pose {pose} (seed {SEED}): {fix.terminal}"
+            assert not fix.findings and fix.verify[1] == 0, f"pose {pose} (seed {SEED}): {fix.findings}"
+            check_estimate(ref, pose, fix)
