@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ledloc.board import load_board
+from ledloc.build import build_firmware
 from ledloc.fault_survey import SURVEY_KINDS, draw_case, run_case
 from ledloc.localize import seeded_poses
 from ledloc.oracle import Reference
@@ -28,8 +29,9 @@ from ledloc.oracle import Reference
 def survey(board_name: str, kind: str, cases: int, seed: int) -> dict:
     board = load_board(board_name)
     ref = Reference.of(board)
+    images = build_firmware(board)
     rng = np.random.default_rng([seed, SURVEY_KINDS.index(kind)])
-    outcomes = [run_case(board, ref, draw_case(board, ref, kind, pose, rng))
+    outcomes = [run_case(board, ref, draw_case(board, ref, kind, pose, rng), images)
                 for pose in seeded_poses(board, cases, seed)]
     affected = [o for o in outcomes if o.affected]
     verified = [o.fix for o in outcomes if o.fix.verify is not None]

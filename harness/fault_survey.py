@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -110,9 +111,10 @@ def reported(board: Board, fault: Fault, fix: Fix) -> bool:
                for f in fix.findings)
 
 
-def run_case(board: Board, ref: Reference, case: Case) -> Outcome:
-    """The case on a fresh bench with the plan's seed: LOC VERIFY (the default pipeline)."""
-    with emulated_scanner(board, seed=case.plan.seed) as (bench, client):
+def run_case(board: Board, ref: Reference, case: Case, images: dict[str, Path] | None = None) -> Outcome:
+    """The case on a fresh bench with the plan's seed: LOC VERIFY (the default pipeline). images (role
+    -> ELF, ledloc.build.build_firmware) saves checking the build on every case."""
+    with emulated_scanner(board, images, seed=case.plan.seed) as (bench, client):
         bench.light.set_pose(case.pose.x, case.pose.y, case.pose.heading_deg)
         case.plan.install(bench, board)
         fix = locate(client, board, verify=True)

@@ -6,6 +6,7 @@ included) and the pose, so ``ledloc localize --faults`` replays it."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, note, settings
@@ -41,10 +42,11 @@ def calibrate(client, board: Board) -> None:  # noqa: ANN001
     client.require("CAL", timeout=radio_timeout_s(board, CAL_SETTLE_S))
 
 
-def fix_under(board: Board, plan: FaultPlan, pose: Pose, ambient_lux: float = 0.0, calibrated: bool = False):
+def fix_under(board: Board, plan: FaultPlan, pose: Pose, ambient_lux: float = 0.0, calibrated: bool = False,
+              images: dict[str, Path] | None = None):
     """A default LOC of the pose on a fresh bench with the plan's seed (ambient set and calibrated
-    first when asked): (fix, simulated seconds it took, the air trace, the reply lines)."""
-    with emulated_scanner(board, seed=plan.seed) as (bench, client):
+    first when asked): (fix, simulated seconds it took, the air trace)."""
+    with emulated_scanner(board, images, seed=plan.seed) as (bench, client):
         bench.light.ambient_lux = ambient_lux
         bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
         if calibrated:
@@ -67,9 +69,9 @@ def assert_never_wrong(board: Board, plan: FaultPlan, pose: Pose, fix: Fix,
         assert fix.status, what
 
 
-def test_a_timed_fault_acts_at_its_instant(board: Board) -> None:
+def test_a_timed_fault_acts_at_its_instant(board: Board, firmware: dict[str, Path]) -> None:
     plan = FaultPlan(11, (AmbientStep(at_ms=40.0, until_ms=90.0, lux=7.5),))
-    with emulated_scanner(board, seed=plan.seed) as (bench, _):
+    with emulated_scanner(board, firmware, seed=plan.seed) as (bench, _):
         start = bench.now
         plan.install(bench, board)
         bench.run_until_ns(round(start * 1e9) + 39_999_000)
@@ -81,24 +83,25 @@ def test_a_timed_fault_acts_at_its_instant(board: Board) -> None:
         assert not bench.pending_actions()
 
 
-def test_a_plan_replays_exactly_from_its_seed(board: Board) -> None:
+def test_a_plan_replays_exactly_from_its_seed(board: Board, firmware: dict[str, Path]) -> None:
     """Random loss, bursts, sensor noise and a robot reset mid-scan: the same seed gives the same
     packets with the same fates at the same instants and the same reply; another seed another trace."""
     faults = (RadioLoss(probability=0.2), RadioBurst(p_enter=0.05, p_leave=0.4, loss=1.0), LdrNoise(mv=10.0),
               RobotReset(at_ms=1200.0, cause="brown-out", hold_ms=5.0))
     plan = FaultPlan(20261218, faults)
-    first, _, air_first = fix_under(board, plan, DEFAULT_POSE)
-    again, _, air_again = fix_under(board, plan, DEFAULT_POSE)
+    first, _, air_first = fix_under(board, plan, DEFAULT_POSE, images=firmware)
+    again, _, air_again = fix_under(board, plan, DEFAULT_POSE, images=firmware)
     assert air_first == air_again, f"plan {plan.describe()} did not replay"
     assert (first.terminal, first.sensors) == (again.terminal, again.sensors)
     assert any(fate for *_, fate in air_first), "the plan dropped no packet: it tested nothing"
-    _, _, air_other = fix_under(board, FaultPlan(plan.seed + 1, faults), DEFAULT_POSE)
+    _, _, air_other = fix_under(board, FaultPlan(plan.seed + 1, faults), DEFAULT_POSE, images=firmware)
     assert air_other != air_first
 
 
 @settings(max_examples=examples(6), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
-def test_an_ambient_step_mid_scan_recovers_or_reports(board: Board, data: st.DataObject) -> None:
+def test_an_ambient_step_mid_scan_recovers_or_reports(board: Board, firmware: dict[str, Path],
+                                                      data: st.DataObject) -> None:
     """The room's light steps up or down during a scan of a calibrated robot: LOC re-calibrates when
     the check frames see the dark floor lit, and never gives a position outside the bound."""
     pose = data.draw(poses(board), label="pose")
@@ -108,29 +111,31 @@ def test_an_ambient_step_mid_scan_recovers_or_reports(board: Board, data: st.Dat
     seed = data.draw(st.integers(0, 2**32 - 1), label="seed")
     plan = FaultPlan(seed, (AmbientStep(at_ms=at_ms, lux=after),))
     note(f"plan {plan.describe()}")
-    fix, took, _ = fix_under(board, plan, pose, ambient_lux=before, calibrated=True)
+    fix, took, _ = fix_under(board, plan, pose, ambient_lux=before, calibrated=True, images=firmware)
     assert_never_wrong(board, plan, pose, fix, Environment(after, board.robot.sensor_height_mm, 0.0))
 
 
 @pytest.mark.parametrize("mains_hz", [50, 60])
 @pytest.mark.parametrize("depth", [0.3, 1.0])
-def test_mains_flicker_does_not_break_detection(board: Board, mains_hz: int, depth: float) -> None:
+def test_mains_flicker_does_not_break_detection(board: Board, firmware: dict[str, Path], mains_hz: int,
+                                                depth: float) -> None:
     """Lamps on 50/60 Hz mains flicker at 100/120 Hz: the LDRs' lag (tens of ms) averages it away,
     so every LDR sees what it sees for sure under steady light, and the fix agrees with the reference."""
     ambient = 5.0
     env = Environment(ambient, board.robot.sensor_height_mm, 0.0)
     ref = Reference.of(board, env)
     plan = FaultPlan(mains_hz * 10 + round(depth * 10), (Flicker(mains_hz=mains_hz, depth=depth),))
-    fix, _, _ = fix_under(board, plan, DEFAULT_POSE, ambient_lux=ambient, calibrated=True)
+    fix, _, _ = fix_under(board, plan, DEFAULT_POSE, ambient_lux=ambient, calibrated=True, images=firmware)
     assert fix.ok and fix.faults == 0, f"plan {plan.describe()}: {fix.terminal}"
     check_detections_vs_visibility(ref, DEFAULT_POSE, fix)
     check_estimate(ref, DEFAULT_POSE, fix)
     assert_never_wrong(board, plan, DEFAULT_POSE, fix, env)
 
 
-def test_an_absent_robot_ends_the_fix_in_one_bounded_error_and_the_next_fix_works(board: Board) -> None:
+def test_an_absent_robot_ends_the_fix_in_one_bounded_error_and_the_next_works(
+        board: Board, firmware: dict[str, Path]) -> None:
     plan = FaultPlan(5, (RobotAbsent(at_ms=800.0, until_ms=1400.0),))
-    with emulated_scanner(board, seed=plan.seed) as (bench, client):
+    with emulated_scanner(board, firmware, seed=plan.seed) as (bench, client):
         bench.light.set_pose(DEFAULT_POSE.x, DEFAULT_POSE.y, DEFAULT_POSE.heading_deg)
         plan.install(bench, board)
         start = bench.now
@@ -146,11 +151,12 @@ def test_an_absent_robot_ends_the_fix_in_one_bounded_error_and_the_next_fix_work
 
 @settings(max_examples=examples(4), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1), p_enter=st.floats(0.02, 0.2), p_leave=st.floats(0.2, 0.8))
-def test_bursty_loss_ends_in_a_fix_within_bound_or_one_bounded_error(board: Board, seed: int, p_enter: float,
+def test_bursty_loss_ends_in_a_fix_within_bound_or_one_bounded_error(board: Board, firmware: dict[str, Path],
+                                                                     seed: int, p_enter: float,
                                                                      p_leave: float) -> None:
     plan = FaultPlan(seed, (RadioBurst(p_enter=p_enter, p_leave=p_leave, loss=1.0),))
     note(f"plan {plan.describe()}")
-    fix, took, air = fix_under(board, plan, DEFAULT_POSE)
+    fix, took, air = fix_under(board, plan, DEFAULT_POSE, images=firmware)
     assert_never_wrong(board, plan, DEFAULT_POSE, fix)
     assert fix.ok or fix.status == "no-reply", fix.terminal
     assert took <= answer_budget_s(board, "gray", Reference.of(board).design.frame_hold_s())

@@ -6,6 +6,8 @@ missed cases, each with its pose and plan, so ``ledloc localize --faults --verif
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -25,10 +27,11 @@ SOUND_POSES = 10
 
 
 @pytest.mark.parametrize("kind", SURVEY_KINDS)
-def test_a_hardware_fault_is_reported_where_it_affects_the_scan(board: Board, kind: str) -> None:
+def test_a_hardware_fault_is_reported_where_it_affects_the_scan(board: Board, firmware: dict[str, Path],
+                                                                kind: str) -> None:
     ref = Reference.of(board)
     rng = np.random.default_rng([SEED, SURVEY_KINDS.index(kind)])
-    outcomes = [run_case(board, ref, draw_case(board, ref, kind, pose, rng))
+    outcomes = [run_case(board, ref, draw_case(board, ref, kind, pose, rng), firmware)
                 for pose in seeded_poses(board, CASES, SEED)]
     wrong = [o.case.describe() + f" -> {o.fix.terminal}" for o in outcomes if not o.within_bound]
     assert not wrong, f"positions outside the accuracy bound (seed {SEED}): {wrong}"
@@ -40,10 +43,10 @@ def test_a_hardware_fault_is_reported_where_it_affects_the_scan(board: Board, ki
         f"(seed {SEED}); missed: {missed}")
 
 
-def test_a_sound_floor_verifies_clean(board: Board) -> None:
+def test_a_sound_floor_verifies_clean(board: Board, firmware: dict[str, Path]) -> None:
     """No finding on a sound floor: every LED VERIFY tests is seen, the fix agrees with the reference."""
     ref = Reference.of(board)
-    with emulated_scanner(board) as (bench, client):
+    with emulated_scanner(board, firmware) as (bench, client):
         for pose in seeded_poses(board, SOUND_POSES, SEED):
             bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
             fix = locate(client, board, verify=True)
