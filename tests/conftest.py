@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -19,6 +20,20 @@ def rig(board: Board, firmware: dict[str, Path]) -> Iterator[tuple[Bench, Scanne
     another on it (a fresh bench per example would spend most of the run booting)."""
     with emulated_scanner(board, firmware) as (bench, client):
         yield bench, client
+
+
+# devpts gives a new pty the lowest free number, so a test running beside one that closes its pty may
+# get the same /dev/pts/N at once. A node's ctime is its creation, from the kernel's coarse clock.
+COARSE_CLOCK_NS = 20_000_000
+
+
+def pty_gone(path: str, closing_since_ns: int) -> bool:
+    """Whether the pty at path, closed after closing_since_ns (time.time_ns()), is gone: its node has
+    disappeared, or the node there now is a newer pty (another test's) than one made before then."""
+    try:
+        return os.stat(path).st_ctime_ns > closing_since_ns - COARSE_CLOCK_NS
+    except FileNotFoundError:
+        return True
 
 
 RADIO_SLACK_S = 0.05  # the command's and the reply's time on the UART, on top of the radio's budget

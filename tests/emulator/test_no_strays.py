@@ -25,6 +25,7 @@ import pytest
 from ledloc.client import ScannerClient
 from ledloc.paths import REPO_ROOT
 from ledloc.serial_port import PortGone, PortUnavailable, open_real_port
+from tests.conftest import pty_gone
 
 pytestmark = pytest.mark.emulator_only
 
@@ -101,30 +102,16 @@ def client(emulator, board) -> Iterator[ScannerClient]:
         port.close()
 
 
-COARSE_CLOCK_NS = 20_000_000  # file times come from the kernel's coarse clock: a few jiffies late or early
-
-
-def reused_since(path: str, since_ns: int) -> bool:
-    """Whether path is a pty made after since_ns: devpts gives a new pty the lowest free number, so a
-    test running beside this one may get the number the emulator's pty had (a node's ctime is its
-    creation; the emulator's own pty is far older than the clock's coarseness)."""
-    try:
-        return os.stat(path).st_ctime_ns > since_ns - COARSE_CLOCK_NS
-    except FileNotFoundError:
-        return False
-
-
 def assert_port_gone(client: ScannerClient, path: str) -> None:
     """The client's next command fails at once with PortGone; the pty is gone and no longer opens."""
     start, gone_ns = time.monotonic(), time.time_ns()
     with pytest.raises(PortGone, match=f"serial port {path} went away"):
         client.command("ID")
     assert time.monotonic() - start < PROMPT_S
-    if reused_since(path, gone_ns):
-        return  # the emulator's pty is gone; this node is another test's new one
-    assert not os.path.exists(path)
-    with pytest.raises(PortUnavailable, match="no such device"):
-        open_real_port(path, client.port.baudrate)
+    assert pty_gone(path, gone_ns)
+    if not os.path.exists(path):  # (else the number is already another test's new pty)
+        with pytest.raises(PortUnavailable, match="no such device"):
+            open_real_port(path, client.port.baudrate)
 
 
 def assert_alone(emulator: Emulator) -> None:

@@ -16,6 +16,7 @@ import serial
 from ledloc.client import checksum, frame, unframe
 from ledloc.rig import make_bench
 from ledloc.serial_port import PortGone, open_real_port
+from tests.conftest import pty_gone
 
 pytestmark = pytest.mark.emulator_only
 
@@ -71,9 +72,10 @@ def test_pty_carries_the_protocol_both_ways(bench):
         assert reply.endswith(b"\n"), f"no whole reply within {PTY_STEPS * PTY_STEP_S} s: {reply!r}"
         assert unframe(reply).startswith("OK ID ")
     finally:
+        closing = time.time_ns()
         os.close(fd)
         bench.close_pty("scanner")
-    assert not os.path.exists(path), "the pty must disappear when closed"
+    assert pty_gone(path, closing), "the pty must disappear when closed"
 
 
 def test_pyserial_talks_to_ledloc_emulate_through_its_pty(board):
@@ -92,11 +94,12 @@ def test_pyserial_talks_to_ledloc_emulate_through_its_pty(board):
         assert text.startswith("OK ID ") and f"board={board.revision}" in text
         assert checksum(text) == int(line.rstrip()[-2:], 16)
     finally:
+        closing = time.time_ns()
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0
     assert "stopped at" in out
-    assert not os.path.exists(path)
+    assert pty_gone(path, closing)
 
 
 def test_emulate_takes_the_pose_from_its_control_channel(board):
@@ -199,10 +202,11 @@ def test_a_client_sees_the_bench_closing_its_pty_as_port_gone(board, firmware, e
             port.timeout = 0
             assert unframe(pty_exchange(bench, port, "ID")).startswith("OK ID ")
             port.timeout = 30
+            closing = time.time_ns()
             bench.close_pty("scanner") if end == "close_pty" else bench.close()
             with pytest.raises(PortGone, match=f"serial port {path} went away"):
                 port.read_until(b"\n")
-        assert not os.path.exists(path)
+        assert pty_gone(path, closing)
 
 
 def test_a_child_process_does_not_keep_the_pty_alive(bench, board):
@@ -212,8 +216,9 @@ def test_a_child_process_does_not_keep_the_pty_alive(bench, board):
     child = subprocess.Popen(["sleep", "30"], close_fds=False)
     try:
         with open_real_port(path, board.scanner.uart_baud) as port:
+            closing = time.time_ns()
             bench.close_pty("scanner")
-            assert not os.path.exists(path)
+            assert pty_gone(path, closing)
             with pytest.raises(PortGone):
                 port.read(1)
     finally:

@@ -19,6 +19,7 @@ import serial
 
 from ledloc.client import ScannerClient
 from ledloc.serial_port import PortGone, PortUnavailable, open_real_port
+from tests.conftest import pty_gone
 
 BAUD = 115200
 PROMPT_S = 2.0       # "promptly": a hang-up is seen at once; this only absorbs a loaded machine
@@ -55,12 +56,13 @@ def test_the_kernel_hangs_the_slave_up_when_the_master_closes(pty) -> None:
     master, path = pty
     slave = os.open(path, os.O_RDWR | os.O_NOCTTY)
     try:
+        closing = time.time_ns()
         os.close(master)
         assert os.read(slave, 1) == b""
         with pytest.raises(OSError) as caught:
             os.write(slave, b"x")
         assert caught.value.errno == errno.EIO
-        assert not os.path.exists(path)
+        assert pty_gone(path, closing)
     finally:
         os.close(slave)
 
