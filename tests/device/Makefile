@@ -1,8 +1,10 @@
-# Host builds of the scanner's search and estimator code (firmware/scanner/search.c, estimate.c,
-# frame.c), compiled with the host gcc against the board's generated scanner header, plus the test
-# programs that check them against the ideal sensing model (sim.h).
+# Host builds of the scanner's search, estimator and check code (firmware/scanner/search.c,
+# estimate.c, frame.c, check.c), compiled with the host gcc against the board's generated scanner
+# header, plus the test programs that check them against the ideal sensing model (sim.h) and
+# check.h's definitions.
 #
-#   make -C tests/device [BOARD=rev-a]        build test_search_host and test_estimate_host, for
+#   make -C tests/device [BOARD=rev-a]        build test_search_host, test_estimate_host and
+#                                             test_check_host, for
 #                                             BOARD and for the odd test floor (odd/, 12 x 10)
 #   make -C tests/device check                build and run all four
 #   make -C tests/device avr                  compile the three sources for the scanner's MCU
@@ -27,7 +29,7 @@ BOARD_TOML := $(ROOT)/fixtures/boards/$(BOARD).toml
 GEN_DIR := $(BUILD_DIR)/gen
 GEN_HEADER := $(GEN_DIR)/board_scanner.h
 FW := $(ROOT)/firmware
-UNDER_TEST := $(FW)/scanner/search.c $(FW)/scanner/estimate.c $(FW)/scanner/frame.c
+UNDER_TEST := $(FW)/scanner/search.c $(FW)/scanner/estimate.c $(FW)/scanner/frame.c $(FW)/scanner/check.c
 HEADERS := $(wildcard $(FW)/scanner/*.h) $(FW)/common/progmem.h shim/board.h sim.h
 
 # The shim's board.h comes first, so "board.h" is the generated header without the AVR GPIO layer.
@@ -40,7 +42,7 @@ HOST_LIBS := -lm
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DLEDLOC_ROLE_SCANNER=1 -std=c11 -Wall -Wextra -Werror -Os -g \
               -ffunction-sections -fdata-sections -I$(FW)/common -I$(GEN_DIR) -include board.h
 
-PROGRAMS := test_search_host test_estimate_host
+PROGRAMS := test_search_host test_estimate_host test_check_host
 TESTS := $(PROGRAMS:%=$(BUILD_DIR)/%) $(PROGRAMS:%=$(BUILD_DIR)/odd/%)
 AVR_OBJS := $(BUILD_DIR)/avr/search.o $(BUILD_DIR)/avr/estimate.o $(BUILD_DIR)/avr/frame.o
 

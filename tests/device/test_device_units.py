@@ -24,7 +24,7 @@ import pytest
 
 HERE = Path(__file__).resolve().parent
 BOARD = "rev-a"
-PROGRAMS = ("test_search_host", "test_estimate_host")
+PROGRAMS = ("test_search_host", "test_estimate_host", "test_check_host")
 VARIANTS = ("", "odd")  # "" = the board's generated header, "odd" = shim_odd/ (12 x 10)
 SUMMARY = re.compile(r"^(?P<name>\w+): (?P<passed>\d+) checks passed, (?P<failed>\d+) failed$", re.MULTILINE)
 # avr-size (Berkeley format): text data bss dec hex filename
