@@ -30,7 +30,7 @@ from .oracle import Reference, accuracy_bound
 from .reference.faults import affects_scan, broken_sensor, led_effect
 from .reference.geometry import Pose
 from .rig import emulated_scanner
-from .wiring import LATCH_BITS
+from .wiring import latch_output, matrix_map
 
 SURVEY_KINDS = ("ldr-dead", "ldr-stuck", "latch-stuck-high", "latch-stuck-low", "column-dead", "led-dead")
 STUCK_OHM = (100.0, 1e6)  # a stuck LDR's resistance, drawn log-uniform: shorted to nearly dark
@@ -65,20 +65,14 @@ def _seen_leds(ref: Reference, pose: Pose) -> list[int]:
     return [int(i) for i in np.flatnonzero(sure.any(axis=0))]
 
 
-def _wiring(board: Board) -> dict[tuple[int, int], tuple[int, int, int]]:
-    """(row, col) -> (latch, output bit, decoder phase) of every LED (the board file's wiring)."""
-    m = board.matrix
-    return {m.led(k, b, j): (k, b, j) for k in range(len(m.latches)) for b in range(LATCH_BITS)
-            for j in range(m.decoder_phases)}
-
-
 def draw_case(board: Board, ref: Reference, kind: str, pose: Pose, rng: np.random.Generator) -> Case:
     """A fault of the kind (SURVEY_KINDS: latch-stuck split by level) where the pose can notice it."""
     m = board.matrix
     seed = int(rng.integers(0, 2**32))
     seen = _seen_leds(ref, pose) or [int(rng.integers(0, m.rows * m.cols))]
     led = seen[int(rng.integers(0, len(seen)))]
-    latch, bit, phase = _wiring(board)[divmod(led, m.cols)]
+    anode, phase = matrix_map(board)[led]
+    latch, bit = latch_output(anode)
     row, col = divmod(led, m.cols)
     sensor = int(rng.integers(0, board.robot.sensor_count))
     fault: Fault

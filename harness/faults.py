@@ -38,14 +38,13 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 from hypothesis import strategies as st
 
+from .light import LDR_PART, ROBOT
 from .wiring import DECODER, LATCH_BITS, MATRIX, RADIO_OF, latch_name
 
 if TYPE_CHECKING:
     from .bench import Bench
     from .board import Board
 
-LDR_PART = "ldr"
-ROBOT = "robot"
 MS = 1_000_000  # ns
 RESET_CAUSES = ("power-on", "external", "brown-out", "watchdog")
 MAINS_HZ = (50, 60)

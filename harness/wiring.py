@@ -27,6 +27,11 @@ def anode_net(latch: int, bit: int) -> int:
     return latch * LATCH_BITS + bit
 
 
+def latch_output(net: int) -> tuple[int, int]:
+    """(latch, output bit) that feeds anode net `net` (the inverse of anode_net)."""
+    return divmod(net, LATCH_BITS)
+
+
 def matrix_map(board: Board) -> list[tuple[int, int]]:
     """(anode net, sink net) of every LED, in LED index order (row * cols + col)."""
     m = board.matrix

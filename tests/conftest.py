@@ -46,6 +46,14 @@ def radio_timeout_s(board: Board, settle_s: float = 0.0) -> float:
     return settle_s + r.request_attempts * r.reply_timeout_ms / 1000 + RADIO_SLACK_S
 
 
+CAL_SETTLE_S = 0.3  # CAL's default dark settling (scanner/radio_commands.h)
+
+
+def calibrate(client: ScannerClient, board: Board) -> None:
+    """Host CAL with its defaults: the robot takes its dark reference under the present light."""
+    client.require("CAL", timeout=radio_timeout_s(board, CAL_SETTLE_S))
+
+
 # parts-notes.md gives figures (lux at given offsets, ADC counts) for rev-a's parts: the GL5528-class
 # LDR in its divider and the white LED at 5 mm. Tests whose oracle is those figures check them on
 # boards with the same parts, and are skipped (saying so) on a revision with other parts.

@@ -1,22 +1,34 @@
 /*
  * Host command LOC: one fix. The search (search.h) drives the floor frame by frame, each frame held
- * FRAME_HOLD_US (frame_hold.h) and then sampled by the robot over the radio (radio.h); the estimator
- * (estimate.h) turns the LDRs' LEDs into the robot's pose.
+ * FRAME_HOLD_US (frame_hold.h) and then sampled by the robot over the radio (radio.h); the check
+ * frames (check.h) follow; the estimator (estimate.h) turns the LDRs' LEDs into the robot's pose;
+ * with VERIFY the LEDs around it are tested (verify.h).
  *
- *   LOC [strategy] [estimator] [TRACE]
+ *   LOC [strategy] [estimator] [TRACE] [VERIFY]
  *     strategy   paper | gray | raster                        (default gray)
  *     estimator  circle3 | two-points | rigid-fit             (default: paper circle3, else rigid-fit)
  *     TRACE      also one line per frame, sent while the next frame is held:
- *                  FRM n=<frame> bits=<HH> leds=<SHOW BITS hex of the pattern>
+ *                  FRM n=<frame> bits=<HH> leds=<SHOW BITS hex of the pattern>   (search frames)
+ *     VERIFY     after the fix, test the LEDs within reach of each LDR (verify.h)
  *
  *   -> SNS i=<k> st=none
  *      SNS i=<k> st=<found|multiple|ambiguous> led=<r>,<c> n=<LEDs> x=<px> y=<py>   (one per LDR)
- *      OK LOC x=<x> y=<y> th=<heading|-> est=<estimator> res=<residual> frames=<n> retries=<n>
- *             t_us=<scan> strat=<strategy> pt=<led|centroid> used=<HH> hold_us=<hold> show_us=<sum>
- *             radio_us=<sum> recal=<n>
+ *      FLT i=<k> kind=<blind|stuck|stray-light> [x=<px> y=<py>]   (check.h findings; the fitted place)
+ *      FLT i=<k> kind=dark-led led=<r>,<c>                          (VERIFY: an LED LDR k did not see)
+ *      OK LOC x=<x> y=<y> th=<heading|-> est=<estimator> res=<residual> frames=<n>
+ *             checks=<HH>,<HH>[,<HH>] faults=<HH> retries=<n> t_us=<scan> strat=<strategy>
+ *             pt=<led|centroid> used=<HH> hold_us=<hold> show_us=<sum> radio_us=<sum>
+ *             [verify=<tested>,<dark>,<untested> verify_us=<us>] recal=<n>
  *   or  ERR NOFIX <reason>       (estimate.h reasons, or search-error / search-capped)
  *       ERR RADIO no-reply|dead  (the floor is blanked; the fix is abandoned)
- *       ERR ROBOT resets|no-reply  (recovery failed, below)
+ *       ERR ROBOT resets|no-reply|reset  (recovery failed, below; reset: during VERIFY)
+ *       ERR AMBIENT changed-since-calibration  (the room's light rose and stayed after RECAL_MAX)
+ *       ERR FAULT stray-light    (an LED that stays on: no decode near it can be trusted)
+ *
+ * checks: the LDRs that saw light in each check frame (floor lit, dark, and sinks off when shown);
+ * faults: the LDRs the checks found untrustworthy, left out of the fix. Light on the dark floor at
+ * every LDR that sees, staying with the sinks off, is the room's: the robot is re-calibrated and the
+ * scan starts over, as after a robot reset (counted in recal).
  *
  * Robot resets (scanner/recalibrate.h): once a calibration has succeeded, a sample reply that shows
  * the robot uncalibrated means it has reset since. The scan so far is dropped, the robot is

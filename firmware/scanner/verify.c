@@ -6,7 +6,6 @@
 #include "radio.h"
 
 #include <math.h>
-
 #include <string.h>
 
 /* Squared distance (pitches^2) from LED `led` to p: comparisons need no square root. Not inlined:

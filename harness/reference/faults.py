@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ledloc.faults import ColumnDead, Fault, LatchStuck, LdrDead, LdrStuck, LedDead
+from ledloc.wiring import anode_net, matrix_map
 
 if TYPE_CHECKING:
     from ledloc.board import Board
@@ -23,18 +24,17 @@ if TYPE_CHECKING:
 
 
 def led_effect(board: Board, fault: Fault) -> tuple[frozenset[int], frozenset[int]]:
-    """(dark, always_on): the LED indices (row * cols + col) the fault keeps dark and keeps lit. A
-    latch output Qb feeds row row_base + b in each of the latch's columns (one per decoder phase);
-    decoder output Yj sinks column j + offset for each of the board's column offsets."""
-    m = board.matrix
-    index = lambda rc: rc[0] * m.cols + rc[1]  # noqa: E731
+    """(dark, always_on): the LED indices (row * cols + col) the fault keeps dark and keeps lit, from
+    the board's wiring (ledloc.wiring.matrix_map: each LED's anode net, a latch output, and its sink,
+    a decoder output)."""
+    nets = matrix_map(board)
     if isinstance(fault, LedDead):
-        return frozenset({fault.row * m.cols + fault.col}), frozenset()
+        return frozenset({fault.row * board.matrix.cols + fault.col}), frozenset()
     if isinstance(fault, ColumnDead):
-        leds = {index(m.led(k, b, fault.output)) for k in range(len(m.latches)) for b in range(8)}
-        return frozenset(leds), frozenset()
+        return frozenset(i for i, (_, sink) in enumerate(nets) if sink == fault.output), frozenset()
     if isinstance(fault, LatchStuck):
-        leds = frozenset(index(m.led(fault.latch, fault.bit, j)) for j in range(m.decoder_phases))
+        net = anode_net(fault.latch, fault.bit)
+        leds = frozenset(i for i, (anode, _) in enumerate(nets) if anode == net)
         return (leds, frozenset()) if fault.level == 0 else (frozenset(), leds)
     return frozenset(), frozenset()
 

@@ -29,17 +29,13 @@ from ledloc.oracle import Reference, accuracy_bound, check_detections_vs_visibil
 from ledloc.poses import Environment, poses
 from ledloc.reference.geometry import Pose
 from ledloc.rig import emulated_scanner
-from tests.conftest import radio_timeout_s
+from tests.conftest import calibrate
 
 pytestmark = pytest.mark.emulator_only
 
 DEFAULT_POSE = Pose(7.3, 8.6, 30.0)
-CAL_SETTLE_S = 0.3  # CAL's default dark settling
 SCAN_S = 3.7  # a default fix's frames and check frames, device-timed (scan budget 4 s)
 
-
-def calibrate(client, board: Board) -> None:  # noqa: ANN001
-    client.require("CAL", timeout=radio_timeout_s(board, CAL_SETTLE_S))
 
 
 def fix_under(board: Board, plan: FaultPlan, pose: Pose, ambient_lux: float = 0.0, calibrated: bool = False,

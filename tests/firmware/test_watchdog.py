@@ -19,7 +19,7 @@ from ledloc.locate import ROBOT_RECOVERIES_MAX, locate
 from ledloc.oracle import Reference, accuracy_bound, check_detections_vs_visibility, check_estimate
 from ledloc.reference.geometry import Pose
 from ledloc.rig import emulated_scanner
-from tests.conftest import radio_timeout_s
+from tests.conftest import calibrate, radio_timeout_s
 
 pytestmark = pytest.mark.emulator_only
 
@@ -30,7 +30,6 @@ MCUSR_BIT = {"power-on": 0x01, "external": 0x02, "brown-out": 0x04, "watchdog": 
 SCANNER_WDT_S = 65536 / 128_000
 ROBOT_WDT_S = 32768 / 128_000
 BOOT_S = 0.05  # a board's start-up to its first answer is a few ms (ledloc.rig.BOOT_TIME_S and the radio's)
-CAL_SETTLE_S = 0.3  # CAL's default dark settling (scanner/radio_commands.h)
 CENTRE = Pose(7.3, 7.6, 20.0)
 RESET_LINE = re.compile(r"\[(?P<board>\w+)\] MCU reset \((?P<cause>[\w-]+) reset\) at t=(?P<t>\d+) ns")
 
@@ -160,7 +159,7 @@ def test_a_scanner_hung_in_a_command_is_reset_by_its_watchdog(board) -> None:  #
 
 def test_a_robot_hung_in_a_sample_is_reset_and_the_next_fix_recovers(board) -> None:  # noqa: ANN001
     with emulated_scanner(board, build_firmware(board, mutation="robot_hang")) as (bench, client):
-        client.require("CAL", timeout=radio_timeout_s(board, CAL_SETTLE_S))  # CAL does not hang
+        calibrate(client, board)  # CAL does not hang
         bench.light.set_pose(CENTRE.x, CENTRE.y, CENTRE.heading_deg)
         hung = locate(client, board, recoveries=ROBOT_RECOVERIES_MAX)
         assert hung.terminal == "ERR RADIO no-reply", "the hung robot is silent: one terminal ERR"

@@ -16,16 +16,12 @@ from ledloc.examples import examples
 from ledloc.locate import locate
 from ledloc.oracle import Reference, accuracy_bound, check_whole_fix
 from ledloc.poses import environments, nominal_environment, poses
-from tests.conftest import radio_timeout_s
+from tests.conftest import calibrate
 
 pytestmark = pytest.mark.emulator_only
 
 EXAMPLES = 30
-CAL_SETTLE_S = 0.3  # CAL's default dark settling
 
-
-def calibrate(client, board) -> None:  # noqa: ANN001
-    client.require("CAL", timeout=radio_timeout_s(board, CAL_SETTLE_S))
 
 
 @pytest.fixture

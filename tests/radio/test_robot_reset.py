@@ -21,8 +21,8 @@ from ledloc.locate import ROBOT_RECOVERIES_MAX, locate, parse_fix, recovery_budg
 from ledloc.reference.geometry import Pose
 from ledloc.reference.optics import Model
 from ledloc.wiring import RADIO_OF
-from tests.conftest import radio_timeout_s
-from tests.firmware.test_watchdog import CAL_SETTLE_S, assert_silent_after, check_position
+from tests.conftest import calibrate, radio_timeout_s
+from tests.firmware.test_watchdog import assert_silent_after, check_position
 from tests.radio.test_radio_link import radio_addresses
 
 pytestmark = pytest.mark.emulator_only
@@ -38,7 +38,7 @@ SUITE = settings(max_examples=8, deadline=None,
 def scan_s(rig, board) -> float:  # noqa: ANN001
     """How long one undisturbed fix takes (simulated): the window the reset instants are drawn from."""
     bench, client = rig
-    client.require("CAL", timeout=radio_timeout_s(board, CAL_SETTLE_S))
+    calibrate(client, board)
     bench.light.set_pose(POSE.x, POSE.y, POSE.heading_deg)
     start = bench.now
     fix = locate(client, board, STRATEGY)
