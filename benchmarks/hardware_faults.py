@@ -1,5 +1,5 @@
 """Hardware fault survey: for each kind of hardware fault, N poses with the fault drawn where the
-pose's LDRs can notice it, one ``LOC ... VERIFY`` each on a fresh bench (ledloc.fault_survey).
+pose's LDRs can notice it, one ``LOC ... VERIFY`` each on a fresh bench (ledloc.runs.survey).
 
     .venv/bin/python benchmarks/hardware_faults.py [--cases 100] [--seed 7] [--jobs 2] [--json FILE]
 
@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ledloc.board import load_board
+from ledloc.board.description import load_board
 from ledloc.build import build_firmware
-from ledloc.fault_survey import SURVEY_KINDS, draw_case, run_case
-from ledloc.localize import seeded_poses
-from ledloc.oracle import Reference
+from ledloc.runs.oracle import Reference
+from ledloc.runs.poses import seeded_poses
+from ledloc.runs.survey import SURVEY_KINDS, draw_case, run_case
 
 
 def survey(board_name: str, kind: str, cases: int, seed: int) -> dict:

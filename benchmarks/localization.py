@@ -1,6 +1,6 @@
 """Localization on the device, measured: the scanner firmware runs whole fixes under the emulator for
 seeded random poses (every LDR over the floor), per pipeline (strategy + estimator), and each fix is
-checked against the reference (ledloc.oracle) as the property suite checks it.
+checked against the reference (ledloc.runs.oracle) as the property suite checks it.
 
     .venv/bin/python benchmarks/localization.py [--poses 300] [--paper-poses 300] [--raster-poses 10]
                                                 [--workers 2] [--seed 1] [--json FILE]
@@ -20,10 +20,10 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from ledloc.board import load_board
+from ledloc.board.description import load_board
 from ledloc.build import build_emulator, build_firmware
-from ledloc.fixes import run_parallel, summarize
-from ledloc.localize import seeded_poses
+from ledloc.runs.fixes import run_parallel, summarize
+from ledloc.runs.poses import seeded_poses
 
 
 def measure(board_name: str, plan: dict[tuple[str, str], int], workers: int, seed: int) -> dict:

@@ -3,7 +3,7 @@ the air dropped with probability p (the air's seeded fault plan), for p from 0 t
 
     .venv/bin/python benchmarks/radio_loss.py [--poses 20] [--json FILE]
 
-Per loss rate: fixes localized, device = reference on the fixes that localized (ledloc.oracle), p95
+Per loss rate: fixes localized, device = reference on the fixes that localized (ledloc.runs.oracle), p95
 error, median device-timed fix time and its radio share, retries per fix (the scanner's and the
 chips' retransmissions, as LOC counts them), and the failures (ERR RADIO) with their simulated
 duration — at 100 % loss every fix must end in a bounded ERR.
@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ledloc.air import expected_retransmissions
-from ledloc.board import load_board
+from ledloc.board.description import load_board
 from ledloc.build import build_firmware
-from ledloc.localize import seeded_poses
-from ledloc.locate import answer_budget_s, locate
-from ledloc.oracle import Reference, accuracy_bound, check_estimate
-from ledloc.rig import emulated_scanner
+from ledloc.emu.air import expected_retransmissions
+from ledloc.host.locate import answer_budget_s, locate
+from ledloc.runs.bringup import emulated_scanner
+from ledloc.runs.oracle import Reference, accuracy_bound, check_estimate
+from ledloc.runs.poses import seeded_poses
 
 LOSSES = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 1.0)
 

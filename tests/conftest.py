@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from ledloc.bench import Bench
-from ledloc.board import Board, load_board
-from ledloc.client import ScannerClient
-from ledloc.rig import emulated_scanner
+from ledloc.board.description import Board, load_board
+from ledloc.emu.bench import Bench
+from ledloc.host.client import ScannerClient
+from ledloc.runs.bringup import emulated_scanner
 
 
 @pytest.fixture(scope="module")

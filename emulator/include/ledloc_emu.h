@@ -1,7 +1,7 @@
 /*
  * ledloc_emu.h — the emulated bench: N AVR boards under simavr in one simulated clock.
  *
- * Data-oriented C API, loaded from Python with ctypes (harness/emulator.py). Time is simulated
+ * Data-oriented C API, loaded from Python with ctypes (harness/ledloc/emu/capi.py). Time is simulated
  * nanoseconds everywhere. Every call that can fail returns a negative LLE_ERR_* code and leaves a
  * human-readable reason in lle_bench_error(); nothing blocks in wall time.
  */

@@ -5,7 +5,7 @@
  * has passed (delivered with lle_event_post, so across boards it is causal like any link: on-air
  * times are tens of µs, above any quantum the bench allows). A seeded fault plan may drop, delay
  * or corrupt (clear crc_ok) packets; explicit packet numbers can be dropped too. Every packet is
- * kept in a trace (for python-can: harness/air.py), and packets can be injected from outside.
+ * kept in a trace (for python-can: harness/ledloc/emu/air.py), and packets can be injected from outside.
  *
  * Bursty loss follows the Gilbert-Elliott channel: a two-state Markov chain stepped once per packet
  * (good -> bad with p_enter, bad -> good with p_leave), a packet in the bad state lost with

@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from ledloc.board import BOARDS_DIR, BoardError, board_names, load_board
+from ledloc.board.description import BOARDS_DIR, BoardError, board_names, load_board
 
 REV_A_PATH = BOARDS_DIR / "rev-a.toml"
 REV_A = REV_A_PATH.read_text()

@@ -1,6 +1,6 @@
 """``ledloc check-board`` on the two revisions (they pass) and on deliberately broken variants of
 rev-a, each refused with its reason. Oracles: the board loader's rules, the 74HC574's datasheet
-limits (ledloc.chips), the LDR constants' frame hold against the scan budget, the MCU's memories,
+limits (ledloc.board.chip_limits), the LDR constants' frame hold against the scan budget, the MCU's memories,
 and the phase period the refresh rate leaves the ISR."""
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ TIMEOUT_S = 300
 
 
 def check_board(path: Path | str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "ledloc.cli", "check-board", str(path)], cwd=REPO_ROOT,
+    return subprocess.run([sys.executable, "-m", "ledloc", "check-board", str(path)], cwd=REPO_ROOT,
                           capture_output=True, text=True, timeout=TIMEOUT_S)
 
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from ledloc.board import load_board
-from ledloc.compare import TOLERANCES
+from ledloc.board.description import load_board
+from ledloc.commands.compare_boards import TOLERANCES
 from ledloc.paths import REPO_ROOT
 from ledloc.reference.optics import Model
 
@@ -23,7 +23,7 @@ POSES = "4"
 
 
 def compare(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "ledloc.cli", "compare-boards", *args, "--poses", POSES,
+    return subprocess.run([sys.executable, "-m", "ledloc", "compare-boards", *args, "--poses", POSES,
                            "--jobs", "2"], cwd=REPO_ROOT, capture_output=True, text=True, timeout=300)
 
 

@@ -12,7 +12,7 @@
 #   make -C tests/device clean
 #
 # Outputs go to BUILD_DIR (default build/tests-device/<board> at the repository root). The board
-# header is generated there by `ledloc.boardgen` from fixtures/boards/<BOARD>.toml, as the firmware
+# header is generated there by `ledloc.board.headers` from fixtures/boards/<BOARD>.toml, as the firmware
 # build does, so the tests see exactly the constants the device is built with.
 
 BOARD ?= rev-a
@@ -51,9 +51,9 @@ AVR_OBJS := $(BUILD_DIR)/avr/search.o $(BUILD_DIR)/avr/estimate.o $(BUILD_DIR)/a
 
 all: $(TESTS)
 
-$(GEN_HEADER): $(BOARD_TOML) $(wildcard $(ROOT)/harness/boardgen.py $(ROOT)/harness/board.py)
+$(GEN_HEADER): $(BOARD_TOML) $(wildcard $(ROOT)/harness/ledloc/board/headers.py $(ROOT)/harness/ledloc/board/description.py)
 	@mkdir -p $(GEN_DIR)
-	cd $(ROOT) && $(abspath $(PYTHON)) -m ledloc.boardgen generate $(abspath $(BOARD_TOML)) $(abspath $(GEN_DIR))
+	cd $(ROOT) && $(abspath $(PYTHON)) -m ledloc.board.headers generate $(abspath $(BOARD_TOML)) $(abspath $(GEN_DIR))
 	@touch $@
 
 $(BUILD_DIR)/odd/%: %.c $(UNDER_TEST) $(HEADERS) shim_odd/board_scanner.h

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from ledloc.bench import Bench, BoardImage
-from ledloc.board import Board
+from ledloc.board.description import Board
 from ledloc.build import test_image
+from ledloc.emu.bench import Bench, BoardImage
 from ledloc.paths import REPO_ROOT
 
 TESTIMAGE_PINS = REPO_ROOT / "firmware" / "testimages" / "testimage_pins.h"

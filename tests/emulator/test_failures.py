@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from ledloc.bench import Bench, BoardCrashed, FirmwareMismatch
+from ledloc.emu.bench import Bench, BoardCrashed, FirmwareMismatch
 
 from .conftest import image_for
 

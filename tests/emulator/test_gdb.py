@@ -17,8 +17,8 @@ import pytest
 import serial
 
 from ledloc.build import build_firmware
-from ledloc.client import frame, unframe
-from ledloc.oracle import Reference, accuracy_bound
+from ledloc.host.client import frame, unframe
+from ledloc.runs.oracle import Reference, accuracy_bound
 
 NO_GDB = shutil.which("avr-gdb") is None
 pytestmark = [pytest.mark.emulator_only, pytest.mark.skipif(NO_GDB, reason="no avr-gdb (gdb-avr)")]
@@ -49,7 +49,7 @@ def first_lines(proc: subprocess.Popen, count: int) -> list[str]:
 
 def test_avr_gdb_breaks_reads_and_detaches_then_the_fix_is_right(board) -> None:  # noqa: ANN001
     elf = build_firmware(board)["scanner"]
-    command = [sys.executable, "-m", "ledloc.cli", "emulate", "--fast", "--board", board.revision, "--gdb",
+    command = [sys.executable, "-m", "ledloc", "emulate", "--fast", "--board", board.revision, "--gdb",
                "scanner:0"]
     emulate = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=0)
     try:

@@ -8,7 +8,7 @@ import bisect
 
 import pytest
 
-from ledloc.bench import BenchError
+from ledloc.emu.bench import BenchError
 
 LATENCY_NS = 16_000
 QUANTA_NS = [1_000, 2_000, 4_000, 8_000, 16_000]  # from the smallest the bench allows to the link's latency

@@ -22,9 +22,9 @@ from pathlib import Path
 
 import pytest
 
-from ledloc.client import ScannerClient
+from ledloc.host.client import ScannerClient
+from ledloc.host.ports import PortGone, PortUnavailable, open_real_port
 from ledloc.paths import REPO_ROOT
-from ledloc.serial_port import PortGone, PortUnavailable, open_real_port
 from tests.conftest import pty_gone
 
 pytestmark = pytest.mark.emulator_only
@@ -53,7 +53,7 @@ class Emulator:
 
     def __init__(self, board_revision: str, stdin: object = subprocess.PIPE):
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "ledloc.cli", "emulate", "--board", board_revision], cwd=REPO_ROOT,
+            [sys.executable, "-m", "ledloc", "emulate", "--board", board_revision], cwd=REPO_ROOT,
             stdin=stdin, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             start_new_session=True)
         assert select.select([self.proc.stdout], [], [], START_S)[0], "ledloc emulate printed nothing"
@@ -246,7 +246,7 @@ import signal
 
 import pytest
 
-from ledloc.serial_port import PortGone, open_real_port
+from ledloc.host.ports import PortGone, open_real_port
 
 
 def test_fails_holding_the_port(scanner_port):

@@ -7,9 +7,9 @@ import time
 
 import pytest
 
-from ledloc.client import ReplyTimeout, ScannerClient, frame
-from ledloc.rig import BOOT_TIME_S, emulated_bench
-from ledloc.serial_port import EmulatedSerial
+from ledloc.emu.serial import EmulatedSerial
+from ledloc.host.client import ReplyTimeout, ScannerClient, frame
+from ledloc.runs.bringup import BOOT_TIME_S, emulated_bench
 
 pytestmark = pytest.mark.emulator_only
 

@@ -13,9 +13,9 @@ import time
 import pytest
 import serial
 
-from ledloc.client import checksum, frame, unframe
-from ledloc.rig import make_bench
-from ledloc.serial_port import PortGone, open_real_port
+from ledloc.host.client import checksum, frame, unframe
+from ledloc.host.ports import PortGone, open_real_port
+from ledloc.runs.bringup import make_bench
 from tests.conftest import pty_gone
 
 pytestmark = pytest.mark.emulator_only
@@ -80,7 +80,7 @@ def test_pty_carries_the_protocol_both_ways(bench):
 
 def test_pyserial_talks_to_ledloc_emulate_through_its_pty(board):
     """A separate process serves the pty; pyserial in this one sends ID and reads the reply."""
-    proc = subprocess.Popen([sys.executable, "-m", "ledloc.cli", "emulate", "--board", board.revision],
+    proc = subprocess.Popen([sys.executable, "-m", "ledloc", "emulate", "--board", board.revision],
                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, text=True)  # no control
     try:
         ready, _, _ = select.select([proc.stdout], [], [], 60)
@@ -105,9 +105,9 @@ def test_pyserial_talks_to_ledloc_emulate_through_its_pty(board):
 def test_emulate_takes_the_pose_from_its_control_channel(board):
     """stdin sets the robot's pose (documented in `ledloc emulate --help`); a LOC through the pty then
     finds the robot there. Bad control lines are answered, not fatal."""
-    from ledloc.oracle import Reference, accuracy_bound
+    from ledloc.runs.oracle import Reference, accuracy_bound
 
-    command = [sys.executable, "-m", "ledloc.cli", "emulate", "--fast", "--board", board.revision]
+    command = [sys.executable, "-m", "ledloc", "emulate", "--fast", "--board", board.revision]
     proc = subprocess.Popen(command,
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:

@@ -11,8 +11,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ledloc.board import Board
-from ledloc.faults import KINDS, FaultPlan, FaultPlanError, RadioBurst, fault_from_mapping, fault_plans
+from ledloc.board.description import Board
+from ledloc.faults.plan import KINDS, FaultPlan, FaultPlanError, RadioBurst, fault_from_mapping
+from ledloc.testing.faults import fault_plans
 
 
 @settings(max_examples=60, deadline=None)

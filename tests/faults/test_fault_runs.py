@@ -12,9 +12,8 @@ import pytest
 from hypothesis import HealthCheck, given, note, settings
 from hypothesis import strategies as st
 
-from ledloc.board import Board
-from ledloc.examples import examples
-from ledloc.faults import (
+from ledloc.board.description import Board
+from ledloc.faults.plan import (
     AmbientStep,
     FaultPlan,
     Flicker,
@@ -24,11 +23,13 @@ from ledloc.faults import (
     RobotAbsent,
     RobotReset,
 )
-from ledloc.locate import Fix, answer_budget_s, locate
-from ledloc.oracle import Reference, accuracy_bound, check_detections_vs_visibility, check_estimate
-from ledloc.poses import Environment, poses
+from ledloc.host.locate import Fix, answer_budget_s, locate
 from ledloc.reference.geometry import Pose
-from ledloc.rig import emulated_scanner
+from ledloc.runs.bringup import emulated_scanner
+from ledloc.runs.environment import Environment
+from ledloc.runs.oracle import Reference, accuracy_bound, check_detections_vs_visibility, check_estimate
+from ledloc.testing.examples import examples
+from ledloc.testing.poses import poses
 from tests.conftest import calibrate
 
 pytestmark = pytest.mark.emulator_only

@@ -1,6 +1,6 @@
-"""Broken hardware under the robot (ledloc.fault_survey): each kind of hardware fault, injected where
+"""Broken hardware under the robot (ledloc.runs.survey): each kind of hardware fault, injected where
 a pose's LDRs can notice it, is reported by ``LOC ... VERIFY`` in at least 95 % of the poses it
-affects (the reference's call, ledloc.reference.faults), and no fault makes the device give a
+affects (the reference's call, ledloc.faults.effects), and no fault makes the device give a
 position outside the accuracy bound. The cases are drawn from a stated seed; a failure lists the
 missed cases, each with its pose and plan, so ``ledloc localize --faults --verify`` replays it."""
 
@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ledloc.board import Board
-from ledloc.fault_survey import SURVEY_KINDS, draw_case, run_case
-from ledloc.localize import seeded_poses
-from ledloc.locate import locate
-from ledloc.oracle import Reference, check_estimate
-from ledloc.rig import emulated_scanner
+from ledloc.board.description import Board
+from ledloc.host.locate import locate
+from ledloc.runs.bringup import emulated_scanner
+from ledloc.runs.oracle import Reference, check_estimate
+from ledloc.runs.poses import seeded_poses
+from ledloc.runs.survey import SURVEY_KINDS, draw_case, run_case
 
 pytestmark = pytest.mark.emulator_only
 

@@ -1,7 +1,7 @@
 """The firmware build (firmware/Makefile) from scratch into a private BUILD_DIR: what it makes, the size
 report, the guard on generated board headers, and incremental rebuilds.
 
-Oracles: the Makefile's documented outputs, the MCU capacity from the MCU data (ledloc.mcu), section
+Oracles: the Makefile's documented outputs, the MCU capacity from the MCU data (ledloc.board.mcu), section
 sizes read here with avr-size (flash = .text + .data, RAM = .data + .bss + .noinit), the Intel HEX
 format, and file modification times (what make rebuilt). Two full builds in all: the module's
 from-scratch build and the rebuild after the board file changes.
@@ -20,8 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from ledloc.board import Board
-from ledloc.mcu import load_mcu
+from ledloc.board.description import Board
+from ledloc.board.mcu import load_mcu
 from ledloc.paths import BOARDS_DIR, REPO_ROOT
 
 pytestmark = pytest.mark.emulator_only
@@ -235,8 +235,8 @@ def test_a_header_from_another_board_file_is_stale(build: Build, tmp_path: Path)
     assert other.read_text() != text
     gen_files = sorted(b.gen.iterdir())
     with Restored(*gen_files):
-        done = subprocess.run([sys.executable, "-m", "ledloc.boardgen", "generate", str(other), str(b.gen)],
-                              cwd=REPO_ROOT, capture_output=True, text=True)
+        generate = [sys.executable, "-m", "ledloc.board.headers", "generate", str(other), str(b.gen)]
+        done = subprocess.run(generate, cwd=REPO_ROOT, capture_output=True, text=True)
         assert done.returncode == 0, output(done)
         header = b.gen / "board_scanner.h"
         # Newer than the board file, so make will not regenerate it: only the guard can notice.

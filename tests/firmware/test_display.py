@@ -10,12 +10,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ledloc.build import build_firmware
-from ledloc.client import ScannerClient, pattern_hex
-from ledloc.display import Timeline, displayed_frame, ghosts, refresh_timing
-from ledloc.examples import examples
-from ledloc.rig import emulated_bench
-from ledloc.serial_port import EmulatedSerial
-from ledloc.wiring import DECODER
+from ledloc.emu.display import Timeline, displayed_frame, ghosts, refresh_timing
+from ledloc.emu.serial import EmulatedSerial
+from ledloc.emu.wiring import DECODER
+from ledloc.host.client import ScannerClient, pattern_hex
+from ledloc.runs.bringup import emulated_bench
+from ledloc.testing.examples import examples
 
 pytestmark = pytest.mark.emulator_only
 

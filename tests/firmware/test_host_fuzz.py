@@ -13,9 +13,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ledloc.examples import examples
-from ledloc.locate import locate
-from ledloc.oracle import Reference, accuracy_bound
+from ledloc.host.locate import locate
+from ledloc.runs.oracle import Reference, accuracy_bound
+from ledloc.testing.examples import examples
 
 from .test_host_protocol import LINE_MAX, NOT_A_COMMAND, expected_error, send, stat, with_sum
 

@@ -18,9 +18,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ledloc.board import Board
-from ledloc.client import Reply, ScannerClient
-from ledloc.examples import examples
+from ledloc.board.description import Board
+from ledloc.host.client import Reply, ScannerClient
+from ledloc.testing.examples import examples
 
 LINE_MAX = 96            # bytes before "\n" ("\r" excluded), checksum included
 PRINTABLE = (0x20, 0x7E)  # the only bytes a line may contain

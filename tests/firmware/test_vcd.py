@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from ledloc.vcd import VcdRecorder, read_vcd
-from ledloc.wiring import display_signals
+from ledloc.emu.vcd import VcdRecorder, read_vcd
+from ledloc.emu.wiring import display_signals
 
 pytestmark = pytest.mark.emulator_only
 

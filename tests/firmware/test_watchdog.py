@@ -12,13 +12,13 @@ import re
 
 import pytest
 
-from ledloc.bench import Bench
 from ledloc.build import build_firmware
-from ledloc.client import ReplyTimeout
-from ledloc.locate import ROBOT_RECOVERIES_MAX, locate
-from ledloc.oracle import Reference, accuracy_bound, check_detections_vs_visibility, check_estimate
+from ledloc.emu.bench import Bench
+from ledloc.host.client import ReplyTimeout
+from ledloc.host.locate import ROBOT_RECOVERIES_MAX, locate
 from ledloc.reference.geometry import Pose
-from ledloc.rig import emulated_scanner
+from ledloc.runs.bringup import emulated_scanner
+from ledloc.runs.oracle import Reference, accuracy_bound, check_detections_vs_visibility, check_estimate
 from tests.conftest import calibrate, radio_timeout_s
 
 pytestmark = pytest.mark.emulator_only
@@ -29,7 +29,7 @@ MCUSR_BIT = {"power-on": 0x01, "external": 0x02, "brown-out": 0x04, "watchdog": 
 # 32K cycles, "0.25 s" (robot's idle period; its reset comes at the second timeout).
 SCANNER_WDT_S = 65536 / 128_000
 ROBOT_WDT_S = 32768 / 128_000
-BOOT_S = 0.05  # a board's start-up to its first answer is a few ms (ledloc.rig.BOOT_TIME_S and the radio's)
+BOOT_S = 0.05  # start-up to first answer: a few ms (ledloc.runs.bringup.BOOT_TIME_S and the radio's)
 CENTRE = Pose(7.3, 7.6, 20.0)
 RESET_LINE = re.compile(r"\[(?P<board>\w+)\] MCU reset \((?P<cause>[\w-]+) reset\) at t=(?P<t>\d+) ns")
 

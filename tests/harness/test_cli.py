@@ -1,4 +1,4 @@
-"""The `ledloc` command (python -m ledloc.cli), run as a user runs it: a subprocess, its exit status,
+"""The `ledloc` command (python -m ledloc.commands.cli), run as a user runs it: a subprocess, its exit status,
 its stdout and stderr. Oracles: the board file, the options the CLI documents (its module docstring and
 the README), and the rule that a failure exits non-zero with a one-line reason."""
 
@@ -18,27 +18,27 @@ import pytest
 from matplotlib import colormaps
 from matplotlib.colors import to_hex
 
-from ledloc.board import Board
-from ledloc.canbus import ACK_BIT
-from ledloc.faults import LatchStuck
-from ledloc.floorplot import ESTIMATE_COLOUR, TRUE_COLOUR
-from ledloc.localize import default_pose
-from ledloc.locate import CHECK_FRAMES
-from ledloc.oracle import Reference, accuracy_bound
+from ledloc.board.description import Board
+from ledloc.board.wiring import LATCH_BITS
+from ledloc.commands.floorplot import ESTIMATE_COLOUR, TRUE_COLOUR
+from ledloc.emu.canbus import ACK_BIT
+from ledloc.emu.vcd import read_vcd
+from ledloc.faults.effects import led_effect, sure_seers
+from ledloc.faults.plan import LatchStuck
+from ledloc.host.locate import CHECK_FRAMES
 from ledloc.paths import REPO_ROOT
-from ledloc.reference.faults import led_effect, sure_seers
 from ledloc.reference.geometry import Scene
-from ledloc.vcd import read_vcd
-from ledloc.wiring import LATCH_BITS
+from ledloc.runs.oracle import Reference, accuracy_bound
+from ledloc.runs.poses import default_pose
 
 TIMEOUT_S = 120
 SEMVER = re.compile(r"\d+\.\d+\.\d+")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"  # PNG specification, section 5.2
-TAB10 = colormaps["tab10"]  # the per-LDR colours of ledloc.floorplot
+TAB10 = colormaps["tab10"]  # the per-LDR colours of ledloc.commands.floorplot
 
 
 def ledloc(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "ledloc.cli", *args], cwd=REPO_ROOT, capture_output=True,
+    return subprocess.run([sys.executable, "-m", "ledloc", *args], cwd=REPO_ROOT, capture_output=True,
                           text=True, timeout=TIMEOUT_S)
 
 

@@ -1,4 +1,4 @@
-"""The host client (ledloc.client) without an emulator: framing against an independent XOR, reply
+"""The host client (ledloc.host.client) without an emulator: framing against an independent XOR, reply
 parsing, and ScannerClient driven through a scripted fake of pyserial's Serial interface with a clock
 of its own (as EmulatedSerial has), so every timeout is exact and no test waits in wall time."""
 
@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ledloc.client import (
+from ledloc.host.client import (
     CommandFailed,
     Identity,
     ProtocolError,

@@ -17,8 +17,8 @@ from collections.abc import Iterator
 import pytest
 import serial
 
-from ledloc.client import ScannerClient
-from ledloc.serial_port import PortGone, PortUnavailable, open_real_port
+from ledloc.host.client import ScannerClient
+from ledloc.host.ports import PortGone, PortUnavailable, open_real_port
 from tests.conftest import pty_gone
 
 BAUD = 115200

@@ -17,15 +17,15 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
+from ledloc.commands.study import ERROR, FULL, NEIGHBOURS, read_csv
 from ledloc.paths import REPO_ROOT
-from ledloc.study import ERROR, FULL, NEIGHBOURS, read_csv
 
 TIMEOUT_S = 300
 SIGMAS = 4  # deterministic seeds, but the figures are sampled: allow 4 standard errors
 
 
 def study(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "ledloc.cli", "study", "--quiet", *args], cwd=REPO_ROOT,
+    return subprocess.run([sys.executable, "-m", "ledloc", "study", "--quiet", *args], cwd=REPO_ROOT,
                           capture_output=True, text=True, timeout=TIMEOUT_S)
 
 

@@ -1,6 +1,6 @@
-"""The property suite under other physics (ledloc.poses.environments): ambient light, the LDRs'
+"""The property suite under other physics (ledloc.testing.poses.environments): ambient light, the LDRs'
 height (so the sensing range) and sensor noise drawn with the pose. The firmware is the board file's;
-the reference is the same board under the drawn physics (ledloc.oracle.Reference.of(board, env)).
+the reference is the same board under the drawn physics (ledloc.runs.oracle.Reference.of(board, env)).
 After ambient light changes the scanner recalibrates (host CAL), as a user must
 (docs/radio-protocol.md "Calibration")."""
 
@@ -12,10 +12,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ledloc.examples import examples
-from ledloc.locate import locate
-from ledloc.oracle import Reference, accuracy_bound, check_whole_fix
-from ledloc.poses import environments, nominal_environment, poses
+from ledloc.host.locate import locate
+from ledloc.runs.environment import nominal_environment
+from ledloc.runs.oracle import Reference, accuracy_bound, check_whole_fix
+from ledloc.testing.examples import examples
+from ledloc.testing.poses import environments, poses
 from tests.conftest import calibrate
 
 pytestmark = pytest.mark.emulator_only

@@ -1,5 +1,5 @@
 """The property suite: the scanner firmware runs whole fixes under the emulator for generated robot
-poses, and every step is checked against the reference (ledloc.oracle): each frame's
+poses, and every step is checked against the reference (ledloc.runs.oracle): each frame's
 per-LDR decisions against the optics, the frame sequence against the reference strategy fed the same
 readings, the per-sensor reports against the reference decode and visibility, the estimate against
 the reference estimator and its accuracy bound, the device-timed scan against the frame hold and the
@@ -18,11 +18,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ledloc.examples import examples
-from ledloc.locate import locate
-from ledloc.oracle import Reference, accuracy_bound, check_whole_fix
-from ledloc.poses import off_floor_poses, poses
+from ledloc.host.locate import locate
 from ledloc.reference.geometry import Pose
+from ledloc.runs.oracle import Reference, accuracy_bound, check_whole_fix
+from ledloc.testing.examples import examples
+from ledloc.testing.poses import off_floor_poses, poses
 
 pytestmark = pytest.mark.emulator_only
 

@@ -14,10 +14,11 @@ from pathlib import Path
 
 import pytest
 
-from ledloc.bench import Bench, BoardImage
-from ledloc.board import Board
+from ledloc.board.description import Board
 from ledloc.build import test_image
-from ledloc.plugin import Settings
+from ledloc.emu.air import Air
+from ledloc.emu.bench import Bench, BoardImage
+from ledloc.testing.plugin import Settings
 
 HOST = "host"          # the bench's only board, where the parts live
 LATCH = "latch0"
@@ -121,7 +122,9 @@ def new_bench(board: Board, firmware: dict[str, Path], ledloc_settings: Settings
     image = host_image(board, test_image(board, "idle"))
 
     def make(seed: int | None = None) -> Bench:
-        return Bench([image], seed=ledloc_settings.seed if seed is None else seed)
+        bench = Bench([image], seed=ledloc_settings.seed if seed is None else seed)
+        Air.attach(bench)  # the radio parts' medium, seen from Python (packets, fault plan)
+        return bench
 
     return make
 

@@ -14,7 +14,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import IntEnum
 
-from ledloc.bench import Bench
+from ledloc.emu.bench import Bench
 
 HOST = "host"  # the idle test board the radio parts live on (tests/parts/conftest.py)
 

@@ -21,7 +21,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ledloc.bench import BenchError
+from ledloc.emu.bench import BenchError
 
 pytestmark = pytest.mark.emulator_only
 

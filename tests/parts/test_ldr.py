@@ -3,7 +3,7 @@ board file, parts-notes.md's LED figures, and the independent reference (ledloc.
 
 Bench: two boards running the idle image (they only sleep), named as on the rig — "scanner" with the
 LED matrix part, wired from the board file's matrix map, and "robot" with the ldr part and the light
-link, both added by ``bench.light.wire(board)`` as the rig does. LEDs are lit by driving the matrix's
+link, both added by ``Light.attach(bench, board)`` as the rig does. LEDs are lit by driving the matrix's
 anode and sink nets directly (no latches, no firmware in the way); the light link delivers every
 change to the robot one lockstep quantum later, so each test runs a little past it before reading.
 
@@ -22,13 +22,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ledloc.bench import Bench, BenchError
-from ledloc.board import Board
+from ledloc.board.description import Board
+from ledloc.board.wiring import matrix_map
 from ledloc.build import test_image as built_test_image
-from ledloc.client import ScannerClient, pattern_hex
-from ledloc.light import LDR_PART, ldr_config
+from ledloc.emu.bench import Bench, BenchError
+from ledloc.emu.light import LDR_PART, Light, ldr_config
+from ledloc.emu.wiring import MATRIX
+from ledloc.host.client import ScannerClient, pattern_hex
 from ledloc.reference.optics import Model, device_adc_count
-from ledloc.wiring import MATRIX, matrix_map
 from tests.conftest import has_parts_notes_parts
 
 from .conftest import host_image
@@ -66,7 +67,7 @@ def mux(kind: int, src: int, diff: int = 0) -> int:
 
 
 def add_matrix(bench: Bench, board: Board) -> None:
-    """The LED matrix part on the scanner, its nets as the board file wires them (ledloc.wiring)."""
+    """The LED matrix part on the scanner, its nets as the board file wires them (ledloc.emu.wiring)."""
     led_map = ",".join(f"{a}:{s}" for a, s in matrix_map(board))
     size = f"rows={board.matrix.rows} cols={board.matrix.cols}"
     bench.add_part(SCANNER, "matrix", MATRIX, f"{size} map={led_map}")
@@ -80,7 +81,7 @@ def two_board_bench(board: Board, elf: Path, seed: int = 0) -> Bench:
                                 aref_mv=board.robot.aref_mv)
     bench = Bench([scanner, robot], seed=seed)
     add_matrix(bench, board)
-    bench.light.wire(board)
+    Light.attach(bench, board)
     return bench
 
 
@@ -181,7 +182,7 @@ def test_link_latency_below_the_quantum_is_refused(board: Board, firmware: dict[
     with Bench([dataclasses.replace(image, name=SCANNER), dataclasses.replace(image, name=ROBOT)]) as bench:
         add_matrix(bench, board)
         with pytest.raises(BenchError, match="quantum"):
-            bench.light.wire(board, latency_ns=bench.quantum_ns - 1)
+            Light.attach(bench, board, latency_ns=bench.quantum_ns - 1)
 
 
 # ------------------------------------------------------------------------------------ dynamics
@@ -272,9 +273,10 @@ def test_ldr_to_avcc_divider_reads_higher_with_more_light(board: Board, firmware
     image = host_image(board, built_test_image(board, "idle"))
     with Bench([image]) as bench:
         bench.add_part(image.name, "ldr", LDR_PART, " ".join(f"{k}={v}" for k, v in words.items()))
-        r_dark = bench.light.resistance(0)
+        light = Light(bench)  # the part's readings, without the matrix link
+        r_dark = light.resistance(0)
         rf, avcc = board.ldr.r_fixed_ohm, board.robot.avcc_mv
-        assert bench.light.voltage_mv(0) == pytest.approx(avcc * rf / (r_dark + rf), rel=1e-12)
+        assert light.voltage_mv(0) == pytest.approx(avcc * rf / (r_dark + rf), rel=1e-12)
 
 
 def test_conversions_of_other_inputs_are_logged_not_modelled(board: Board, firmware: dict[str, Path]) -> None:

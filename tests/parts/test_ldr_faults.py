@@ -27,10 +27,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ledloc.bench import Bench, BenchError
-from ledloc.board import Board
+from ledloc.board.description import Board
 from ledloc.build import test_image as built_test_image
-from ledloc.light import LDR_PART, ldr_config
+from ledloc.emu.bench import Bench, BenchError
+from ledloc.emu.light import LDR_PART, Light, ldr_config
 from ledloc.reference.optics import Model
 
 from .conftest import HOST, host_image
@@ -60,6 +60,7 @@ def ldr_bench(board: Board, **changes: object) -> Bench:
     """An idle host board with the ldr part, its config words from the board file with `changes`."""
     bench = Bench([host_image(board, built_test_image(board, "idle"))])
     bench.add_part(HOST, "ldr", LDR_PART, words_of(board, **changes))
+    Light.attach(bench)  # the part's readings and light, no matrix
     return bench
 
 

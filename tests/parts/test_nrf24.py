@@ -27,8 +27,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ledloc import build
-from ledloc.bench import Bench, BoardImage, StrictModeViolation, to_ns
-from ledloc.board import Board
+from ledloc.board.description import Board
+from ledloc.emu.air import Air
+from ledloc.emu.bench import Bench, BoardImage, StrictModeViolation, to_ns
 
 from .nrf24_driver import (
     ADDRESS_REGISTERS,
@@ -138,6 +139,7 @@ def lenient_radio(board: Board, firmware: dict[str, Path], ledloc_settings) -> I
     """A radio on a non-strict bench: unmodelled use is logged and counted, and the bench runs on."""
     with Bench([lenient_image(board, build.test_image(board, "idle"))], seed=ledloc_settings.seed,
                strict=False) as bench:
+        Air.attach(bench)
         bench.add_part(HOST, "nrf24", "radio0")
         yield Radio(bench, "radio0")
 

@@ -8,7 +8,7 @@ is physically:
 - an open LED never conducts; a dead column transistor (sink net) conducts for no LED on it; the
   LEDs that conduct are otherwise those whose anode net is HIGH and sink net LOW (the matrix rule).
 
-The matrix tests use the board file's wiring (ledloc.wiring.wire_display: latches, DECODER, MATRIX) on
+The matrix tests use the board file's wiring (ledloc.emu.wiring.wire_display: latches, DECODER, MATRIX) on
 an idle scanner board and drive the latches and the decoder through their IRQs, so the expected lit set
 follows from matrix_map (which LED hangs on which anode and sink net) and nothing else.
 """
@@ -21,11 +21,12 @@ from pathlib import Path
 
 import pytest
 
-from ledloc.bench import Bench, BenchError
-from ledloc.board import Board
+from ledloc.board.description import Board
+from ledloc.board.wiring import LATCH_BITS, matrix_map
 from ledloc.build import test_image as built_test_image
-from ledloc.light import LDR_PART, ldr_config
-from ledloc.wiring import DECODER, LATCH_BITS, MATRIX, latch_name, matrix_map, wire_display
+from ledloc.emu.bench import Bench, BenchError
+from ledloc.emu.light import LDR_PART, Light, ldr_config
+from ledloc.emu.wiring import DECODER, MATRIX, latch_name, wire_display
 
 from .conftest import LATCH, Decoder, Latch, host_image
 from .test_hc574 import register, start
@@ -203,6 +204,7 @@ def every_kind(board: Board, firmware: dict[str, Path]) -> Iterator[Bench]:
         bench.add_part(image.name, "matrix", MATRIX,
                        f"rows={board.matrix.rows} cols={board.matrix.cols} map={led_map}")
         bench.add_part(image.name, "ldr", LDR_PART, ldr_config(board))
+        Light.attach(bench)
         yield bench
 
 

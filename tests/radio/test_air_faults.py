@@ -21,12 +21,12 @@ from pathlib import Path
 
 import pytest
 
-from ledloc.air import BURST, DROPPED, MUTED, AirRecord, Packet
-from ledloc.bench import Bench, BenchError
-from ledloc.board import Board
+from ledloc.board.description import Board
 from ledloc.build import test_image as built_test_image
-from ledloc.locate import locate
-from ledloc.wiring import RADIO_OF
+from ledloc.emu.air import BURST, DROPPED, MUTED, Air, AirRecord, Packet
+from ledloc.emu.bench import Bench, BenchError
+from ledloc.emu.wiring import RADIO_OF
+from ledloc.host.locate import locate
 from tests.parts.conftest import HOST, host_image
 from tests.parts.nrf24_driver import FLUSH_TX, MAX_RT, RX_DR, RX_EMPTY, TX_DS, Radio
 from tests.parts.test_nrf24 import PRX, PTX, link, transmit
@@ -41,7 +41,12 @@ PACKET = Packet(channel=76, rate_kbps=1000, address=b"\xe7\xe7\xe7", payload=b"b
 @pytest.fixture
 def new_air(board: Board, firmware: dict[str, Path]):  # noqa: ANN201 - a factory
     image = host_image(board, built_test_image(board, "idle"))
-    return lambda seed=0: Bench([image], seed=seed)
+
+    def make(seed: int = 0) -> Bench:
+        bench = Bench([image], seed=seed)
+        Air.attach(bench)
+        return bench
+    return make
 
 
 def inject(bench: Bench, count: int) -> list[AirRecord]:

@@ -8,9 +8,9 @@ import dataclasses
 import can
 import pytest
 
-from ledloc.air import AirRecord, Packet
-from ledloc.canbus import AirBus, message_of
-from ledloc.wiring import RADIO_OF
+from ledloc.emu.air import AirRecord, Packet
+from ledloc.emu.canbus import AirBus, message_of
+from ledloc.emu.wiring import RADIO_OF
 from tests.conftest import radio_timeout_s
 
 pytestmark = pytest.mark.emulator_only

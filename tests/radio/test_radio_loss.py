@@ -1,5 +1,5 @@
 """Fixes under radio loss (the air drops each packet with probability p, seeded by the bench): the
-fix stays right and its retries follow the retry model (ledloc.air.expected_retransmissions); with
+fix stays right and its retries follow the retry model (ledloc.emu.air.expected_retransmissions); with
 everything lost it ends in one bounded ERR RADIO. The whole 0-100 % sweep is benchmarks/radio_loss.py."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ import statistics
 
 import pytest
 
-from ledloc.air import expected_retransmissions
-from ledloc.localize import seeded_poses
-from ledloc.locate import answer_budget_s, locate
-from ledloc.oracle import Reference, accuracy_bound, check_estimate
+from ledloc.emu.air import expected_retransmissions
+from ledloc.host.locate import answer_budget_s, locate
+from ledloc.runs.oracle import Reference, accuracy_bound, check_estimate
+from ledloc.runs.poses import seeded_poses
 
 pytestmark = pytest.mark.emulator_only
 

@@ -19,13 +19,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ledloc.client import pattern_hex
-from ledloc.display import Timeline
-from ledloc.examples import examples
-from ledloc.light import LDR_PART
-from ledloc.poses import poses
+from ledloc.emu.display import Timeline
+from ledloc.emu.light import LDR_PART
+from ledloc.emu.wiring import MATRIX
+from ledloc.host.client import pattern_hex
 from ledloc.reference.optics import Model, device_adc_count
-from ledloc.wiring import MATRIX
+from ledloc.testing.examples import examples
+from ledloc.testing.poses import poses
 from tests.conftest import radio_timeout_s
 
 pytestmark = pytest.mark.emulator_only

@@ -3,7 +3,7 @@ one terminal line, OK with a right position (re-calibrated inside the LOC when t
 calibration) or ERR with a reason, never a wrong position; the next fix is right; a robot that keeps
 resetting ends the LOC with ERR ROBOT resets; a re-calibration waits for the LDRs to settle dark.
 
-Checks of a fix are the property suite's (ledloc.oracle), the dark settling the reference model's
+Checks of a fix are the property suite's (ledloc.runs.oracle), the dark settling the reference model's
 (ledloc.reference.optics.Model.dark_settle_s)."""
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ledloc.air import AirRecord
-from ledloc.canbus import AirBus, message_of
-from ledloc.client import frame
-from ledloc.locate import ROBOT_RECOVERIES_MAX, locate, parse_fix, recovery_budget_s
+from ledloc.emu.air import AirRecord
+from ledloc.emu.canbus import AirBus, message_of
+from ledloc.emu.wiring import RADIO_OF
+from ledloc.host.client import frame
+from ledloc.host.locate import ROBOT_RECOVERIES_MAX, locate, parse_fix, recovery_budget_s
 from ledloc.reference.geometry import Pose
 from ledloc.reference.optics import Model
-from ledloc.wiring import RADIO_OF
 from tests.conftest import calibrate, radio_timeout_s
 from tests.firmware.test_watchdog import assert_silent_after, check_position
 from tests.radio.test_radio_link import radio_addresses

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ledloc.board import load_board
+from ledloc.board.description import load_board
 from ledloc.reference.geometry import (
     DiskSensing,
     Grid,

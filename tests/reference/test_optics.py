@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ledloc.board import Board, load_board
+from ledloc.board.description import Board, load_board
 from ledloc.reference.optics import (
     ADC_MAX,
     Divider,

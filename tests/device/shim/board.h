@@ -1,6 +1,6 @@
 /*
  * Host-side stand-in for firmware/common/board.h: the scanner's generated board header (made from
- * fixtures/boards/<BOARD>.toml by ledloc.boardgen into the test build directory, see Makefile),
+ * fixtures/boards/<BOARD>.toml by ledloc.board.headers into the test build directory, see Makefile),
  * without gpio.h (AVR registers). The pin macros it defines are never expanded by the code under
  * test (search.c, estimate.c, frame.c are pure logic).
  */

@@ -1,0 +1,75 @@
+"""Build what a bench needs — the emulator library and one board revision's images — with make.
+
+make is incremental, so calling this before every session costs a fraction of a second when
+nothing changed, and a firmware edit is always what runs. A file lock serialises concurrent
+builds (pytest-xdist workers, parallel CI jobs) of the same tree.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import re
+import subprocess
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+
+from ledloc.board.description import Board
+from ledloc.paths import BUILD_DIR, EMULATOR_LIB, REPO_ROOT, firmware_dir
+
+IMAGES = ("scanner", "robot")
+
+
+class BuildError(RuntimeError):
+    """make failed; the message carries its output."""
+
+
+@contextmanager
+def _build_lock():
+    BUILD_DIR.mkdir(parents=True, exist_ok=True)
+    with open(BUILD_DIR / ".build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield
+
+
+def _make(*args: str) -> None:
+    cmd = ["make", "--no-print-directory", *args]
+    done = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True)
+    if done.returncode != 0:
+        output = done.stdout + done.stderr
+        lines = output.splitlines()
+        # The compiler's "file:line: error:" (or "fatal error:") first, else make's own last word.
+        errors = [ln for ln in lines if re.search(r"(^|\s)(fatal )?error:", ln)]
+        first = (errors or lines or [""])[0 if errors else -1]
+        raise BuildError(f"make {' '.join(args)} failed: {first.strip()}\n{output[-8000:]}")
+
+
+def build_emulator() -> Path:
+    with _build_lock():
+        _make("-C", "emulator", f"BUILD_DIR={EMULATOR_LIB.parent}")
+    return EMULATOR_LIB
+
+
+def build_firmware(board: Board, mutation: str | None = None) -> dict[str, Path]:
+    """Build (if needed) the board revision's images; returns role -> ELF path. With a mutation
+    (test-only, see "mutants" in firmware/Makefile) the mutated role's image is that deliberately
+    broken build (firmware/Makefile names it <role>-mutant-<mutation>.elf)."""
+    out = firmware_dir(board.revision, board.path)
+    extra = [f"MUTATION={mutation}"] if mutation else []
+    with _build_lock():
+        _make("-C", "firmware", f"BOARD={board.path}", f"BUILD_DIR={out}", f"PYTHON={sys.executable}", *extra)
+    images = {role: out / f"{role}.elf" for role in IMAGES}
+    if mutation:
+        mutated = [role for role in IMAGES if (out / f"{role}-mutant-{mutation}.elf").is_file()]
+        if len(mutated) != 1:
+            raise BuildError(f"make MUTATION={mutation} left {len(mutated)} mutant images in {out}, not one")
+        images[mutated[0]] = out / f"{mutated[0]}-mutant-{mutation}.elf"
+    return images
+
+
+def test_image(board: Board, name: str) -> Path:
+    """An emulator test image from firmware/testimages/<name>.c, built for this revision."""
+    path = firmware_dir(board.revision, board.path) / "test" / f"{name}.elf"
+    if not path.exists():
+        build_firmware(board)
+    return path

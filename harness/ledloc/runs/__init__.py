@@ -1,0 +1,6 @@
+"""Fixes run and judged: the emulated rig brought up from a board file (``bringup``), the environment
+a fix runs in (``environment``), the poses runs are made at (``poses``), the oracle that judges a
+device fix against the reference (``oracle``), many seeded fixes in worker processes with their
+figures (``fixes``) and the hardware-fault survey (``survey``). The engines of the multi-fix
+commands, the benchmarks and the fault suites.
+"""

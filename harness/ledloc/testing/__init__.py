@@ -1,0 +1,5 @@
+"""Test support: the pytest plugin (``plugin``: options, fixtures, markers), hypothesis strategies for
+poses and environments (``poses``) and for fault plans (``faults``), and example counts scaled by the
+active hypothesis profile (``examples``). The only layer that imports pytest or hypothesis; nothing
+below it may.
+"""

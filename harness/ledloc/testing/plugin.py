@@ -1,0 +1,170 @@
+"""pytest plugin (entry point `pytest11: ledloc`): options and fixtures, nothing else.
+
+Options, each resolved by one precedence rule: command line > environment variable > ini file >
+default (see `resolve`).
+
+  --bench=emu|serial   emulated bench (default) or a real scanner on a serial port
+  --port=DEVICE        the real scanner's serial device (with --bench=serial)
+  --board=REV|FILE     board description (default rev-a)
+  --bench-seed=N       seed of the emulated bench (default 0)
+
+Fixtures: `ledloc_settings`, `board`, `firmware`, `bench` (emulated only), `scanner_port` (a pyserial
+port either way), `scanner` (the host client). Tests marked `emulator_only` need white-box access to
+the emulated bench and are skipped against real hardware. The report header names the board, bench,
+bench seed and hypothesis profile; under pytest-xdist every worker runs with the same ones (one
+bench per test or module, its own ptys; nothing is shared between workers but the build lock).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from hypothesis import settings
+
+from ledloc.board.description import Board, load_board
+from ledloc.build import build_emulator, build_firmware
+from ledloc.emu.bench import Bench
+from ledloc.emu.serial import EmulatedSerial
+from ledloc.host.client import ScannerClient
+from ledloc.host.ports import PortUnavailable, open_real_port
+from ledloc.runs.bringup import emulated_bench
+from ledloc.testing.examples import BASE_MAX_EXAMPLES, DEV_EXAMPLES_FACTOR
+
+# name: (environment variable, default, help)
+OPTIONS: dict[str, tuple[str, str, str]] = {
+    "bench": ("LEDLOC_BENCH", "emu", "emu (emulated bench) or serial (a real scanner on --port)"),
+    "port": ("LEDLOC_PORT", "", "serial device of the real scanner, e.g. /dev/ttyACM0"),
+    "board": ("LEDLOC_BOARD", "rev-a", "board revision name or board description file"),
+    "bench_seed": ("LEDLOC_BENCH_SEED", "0", "seed of the emulated bench"),
+}
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    group = parser.getgroup("ledloc", "ledloc bench")
+    for name, (env, default, help_text) in OPTIONS.items():
+        flag = "--" + name.replace("_", "-")
+        group.addoption(flag, dest=f"ledloc_{name}", default=None,
+                        help=f"{help_text} (env {env}, ini ledloc_{name}, default {default!r})")
+        parser.addini(f"ledloc_{name}", help_text, default=None)
+
+
+# Hypothesis profiles: `ci` is reproducible (derandomized: the same examples every run, so a CI
+# failure replays locally with --hypothesis-profile=ci) with the example counts the tests state;
+# `dev` draws fresh examples and DEV_EXAMPLES_FACTOR times as many (ledloc.testing.examples.examples).
+# CI=true selects ci.
+settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True,
+                          max_examples=BASE_MAX_EXAMPLES)
+settings.register_profile("dev", deadline=None, print_blob=True,
+                          max_examples=BASE_MAX_EXAMPLES * DEV_EXAMPLES_FACTOR)
+
+
+PROFILE_KEY = pytest.StashKey[str]()
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "emulator_only: needs white-box access to the emulated bench")
+    profile = config.getoption("hypothesis_profile", None)
+    if not profile:
+        profile = "ci" if os.environ.get("CI") else "dev"
+        settings.load_profile(profile)
+    config.stash[PROFILE_KEY] = profile
+
+
+def _seeds(config: pytest.Config) -> dict[str, str]:
+    return {"board": resolve(config, "board"), "bench": resolve(config, "bench"),
+            "bench_seed": resolve(config, "bench_seed"), "hypothesis_profile": config.stash[PROFILE_KEY]}
+
+
+def pytest_report_header(config: pytest.Config) -> str:
+    return "ledloc: " + ", ".join(f"{k} {v}" for k, v in _seeds(config).items())
+
+
+
+
+def resolve(config: pytest.Config, name: str) -> str:
+    """The one precedence rule: command line > environment > ini > default."""
+    env, default, _ = OPTIONS[name]
+    for value in (config.getoption(f"ledloc_{name}"), os.environ.get(env), config.getini(f"ledloc_{name}")):
+        if value not in (None, ""):
+            return str(value)
+    return default
+
+
+@dataclass(frozen=True)
+class Settings:
+    bench: str
+    port: str
+    board: str
+    seed: int
+
+    @property
+    def emulated(self) -> bool:
+        return self.bench == "emu"
+
+
+@pytest.fixture(scope="session")
+def ledloc_settings(pytestconfig: pytest.Config) -> Settings:
+    s = Settings(bench=resolve(pytestconfig, "bench"), port=resolve(pytestconfig, "port"),
+                 board=resolve(pytestconfig, "board"), seed=int(resolve(pytestconfig, "bench_seed")))
+    if s.bench not in ("emu", "serial"):
+        raise pytest.UsageError(f"--bench must be emu or serial, not {s.bench!r}")
+    if s.bench == "serial" and not s.port:
+        raise pytest.UsageError("--bench=serial needs --port (or LEDLOC_PORT), e.g. /dev/ttyACM0")
+    return s
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if resolve(config, "bench") == "emu":
+        return
+    skip = pytest.mark.skip(reason="needs the emulated bench (white-box access to simulated pins and time)")
+    for item in items:
+        if "emulator_only" in item.keywords:
+            item.add_marker(skip)
+
+
+@pytest.fixture(scope="session")
+def board(ledloc_settings: Settings) -> Board:
+    return load_board(ledloc_settings.board)
+
+
+@pytest.fixture(scope="session")
+def firmware(board: Board, ledloc_settings: Settings) -> dict[str, Path]:
+    """role -> ELF of the board revision's images, built if stale."""
+    if not ledloc_settings.emulated:
+        pytest.skip("the firmware images are flashed by hand on a real bench")
+    build_emulator()
+    return build_firmware(board)
+
+
+@pytest.fixture
+def bench(board: Board, firmware: dict[str, Path], ledloc_settings: Settings) -> Iterator[Bench]:
+    """A fresh emulated bench: both boards and the display chips, booted."""
+    with emulated_bench(board, firmware, seed=ledloc_settings.seed) as b:
+        yield b
+
+
+@pytest.fixture
+def scanner_port(request: pytest.FixtureRequest, ledloc_settings: Settings, board: Board) -> Iterator[object]:
+    """The scanner's UART as a pyserial port: emulated (simulated time) or the real device."""
+    if ledloc_settings.emulated:
+        yield EmulatedSerial(bench=request.getfixturevalue("bench"), board="scanner",
+                             baudrate=board.scanner.uart_baud)
+        return
+    try:
+        port = open_real_port(ledloc_settings.port, board.scanner.uart_baud)
+    except PortUnavailable as exc:
+        pytest.fail(f"the real scanner: {exc}", pytrace=False)
+    with port:
+        yield port
+
+
+@pytest.fixture
+def scanner(scanner_port: object, board: Board) -> ScannerClient:
+    """The host client, ready: the scanner has answered ID."""
+    client = ScannerClient(scanner_port, reply_timeout=board.timing.host_reply_budget_ms / 1000)  # type: ignore[arg-type]
+    client.wait_ready()
+    return client
