@@ -1,6 +1,6 @@
 /*
  * The board description for the image being compiled: the header generated from
- * fixtures/boards/<rev>.toml by `python -m ledloc.boardgen` (never edit it; the build verifies it).
+ * fixtures/boards/<rev>.toml by `python -m ledloc.board.headers` (never edit it; the build verifies it).
  * The Makefile defines LEDLOC_ROLE_SCANNER or LEDLOC_ROLE_ROBOT and puts the generated directory on
  * the include path, and force-includes this file into every translation unit (-include board.h),
  * so F_CPU is defined before any avr-libc header (<util/delay.h>) whatever a file's include order.

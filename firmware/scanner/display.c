@@ -63,7 +63,7 @@ _Static_assert(TIMER2_CTC_ERROR_PPM(DISPLAY_TICK_HZ) <= (unsigned long long)DISP
                "display: Timer2 cannot make refresh_hz * decoder_phases within refresh_tolerance");
 
 /* Latch k drives rows row_base .. row_base + 7 in columns col_base .. col_base + phases - 1 (one
- * column per phase, harness/board.py Matrix.latch_columns): both ranges inside the grid. */
+ * column per phase, harness/ledloc/board/description.py Matrix.latch_columns): both ranges inside the grid. */
 #define LATCH_CHECK(k)                                                                           \
     _Static_assert(BOARD_MATRIX_LATCH_##k##_ROW_BASE + BUS_WIDTH <= FRAME_ROWS,                 \
                    "display: matrix.latch[" #k "] rows leave the grid");                        \

@@ -1,7 +1,7 @@
 #!/bin/sh
 # Size report for AVR images: flash (.text + .data) and RAM (.data + .bss + .noinit) in bytes and as
 # a share of the MCU's capacity (passed in from the generated board.mk, which takes it from the MCU
-# data in harness/mcus/). Exits 1 if any image does not fit.
+# data in harness/ledloc/board/mcus/). Exits 1 if any image does not fit.
 #
 # usage: size-report.sh [-q] SIZE_TOOL MCU FLASH_BYTES SRAM_BYTES ELF LABEL [MCU FLASH SRAM ELF LABEL ...]
 #   -q   print nothing for images that fit (used right after linking each image)
