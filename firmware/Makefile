@@ -106,7 +106,7 @@ TEST_ELFS := $(TEST_SRCS:testimages/%.c=$(TEST_DIR)/%.elf)
 HEXES := $(SCANNER_ELF:.elf=.hex) $(ROBOT_ELF:.elf=.hex)
 
 # ------------------------------------------------------------------------------ flags
-# The .mmcu placement is mandatory: without it simavr corrupts .data (parts-notes.md).
+# The .mmcu placement is mandatory: without it simavr corrupts .data (docs/parts.md).
 # -gdwarf-2: Debian's avr-gdb 13.1 asserts (gdbtypes.h "idx < num_fields") on the DWARF 4 that
 # avr-gcc 5.4 writes for the scanner by default; DWARF 2 debugs the same.
 # -mcall-prologues: register saves through shared prologue/epilogue routines instead of inline

@@ -54,7 +54,7 @@ def calibrate(client: ScannerClient, board: Board) -> None:
     client.require("CAL", timeout=radio_timeout_s(board, CAL_SETTLE_S))
 
 
-# parts-notes.md gives figures (lux at given offsets, ADC counts) for rev-a's parts: the GL5528-class
+# docs/parts.md gives figures (lux at given offsets, ADC counts) for rev-a's parts: the GL5528-class
 # LDR in its divider and the white LED at 5 mm. Tests whose oracle is those figures check them on
 # boards with the same parts, and are skipped (saying so) on a revision with other parts.
 PARTS_NOTES_REVISION = "rev-a"
@@ -70,5 +70,5 @@ def has_parts_notes_parts(board: Board) -> bool:
 
 def require_parts_notes_parts(board: Board) -> None:
     if not has_parts_notes_parts(board):
-        pytest.skip(f"parts-notes.md's figures are for {PARTS_NOTES_REVISION}'s LDR, divider and LED height; "
+        pytest.skip(f"docs/parts.md's figures are for {PARTS_NOTES_REVISION}'s LDR, divider and LED height; "
                     f"{board.revision} has other parts")

@@ -2,8 +2,7 @@
  * ldr.c — a robot's LDRs (GL5528 class) under the LED floor, their dividers and the ADC inputs, in
  * simavr's parts style.
  *
- * Facts used (parts-notes.md, "LDR (CdS, GL5528 class) and LED light", "ATmega328P ADC and simavr's
- * ADC"; DESIGN.md, "Physical models"):
+ * Facts used (docs/parts.md "ldr", docs/simavr.md "ADC", docs/geometry.md "Optics and LDR model"):
  *
  * Geometry. LED (r, c) is a point source at (x, y) = (c * pitch, r * pitch) in the floor plane (x along
  * the columns, y along the rows). The robot's centre is at (x0, y0) with heading th counter-clockwise

@@ -1,8 +1,8 @@
 /*
  * ldr.h — the robot's light sensors: LED light at each LDR, CdS dynamics, divider, ADC input.
  *
- * One part holds all of a robot's LDRs (GL5528 class, parts-notes.md "LDR (CdS, GL5528 class) and
- * LED light") and lives on the robot board, wired to that board's ADC (simavr 1.6 avr_adc.h):
+ * One part holds all of a robot's LDRs (GL5528 class, docs/parts.md
+ * "ldr") and lives on the robot board, wired to that board's ADC (simavr 1.6 avr_adc.h):
  *   - optics: every lit LED of the floor is a point source with a cos^m beam (white 5 mm LED), seen by
  *     a downward-facing LDR at height h: E = I0 (h/d)^(m+1) / d^2, summed over the LEDs lit at this
  *     instant, plus ambient light;

@@ -270,7 +270,7 @@ static const reg_info_t REGS[NRF24_REG_COUNT] = {
 /* A receiver that is listening by the end of the preamble still detects the address. */
 #define RX_LOCK_BITS (AIR_PREAMBLE_BYTES * AIR_BITS_PER_BYTE)
 
-/* simavr's frequency when an ELF names none (parts-notes: "else 1 MHz"). */
+/* simavr's frequency when an ELF names none (docs/parts.md: "else 1 MHz"). */
 #define NRF24_FALLBACK_HZ 1000000u
 #define NRF24_LOG_LEN 240
 #define NRF24_NOTE_REPEAT 8 /* reports of one kind logged before the rest are only counted */

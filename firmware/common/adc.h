@@ -22,7 +22,7 @@
 #define ADC_CONVERSION_US ((ADC_CONVERSION_CLOCKS * 1000000UL + ADC_CLOCK_HZ - 1UL) / ADC_CLOCK_HZ)
 #define ADC_FIRST_CONVERSION_US ((ADC_FIRST_CONVERSION_CLOCKS * 1000000UL + ADC_CLOCK_HZ - 1UL) / ADC_CLOCK_HZ)
 /* A conversion is abandoned after this: ten times the datasheet's first conversion (200 µs at
- * 125 kHz) and above the 168 ADC clocks (1.3 ms) simavr 1.6 takes for one (parts-notes.md). */
+ * 125 kHz) and above the 168 ADC clocks (1.3 ms) simavr 1.6 takes for one (docs/parts.md). */
 #define ADC_CONVERSION_TIMEOUT_US 2000UL
 #define ADC_MAX 1023u
 #define ADC_INVALID 0xFFFFu

@@ -1,5 +1,5 @@
 /*
- * The host line protocol (DESIGN.md "Host protocol"), device side.
+ * The host line protocol (docs/host-protocol.md), device side.
  *
  * Input: ASCII lines ending in "\n"; a "\r" right before it is dropped. A line may end in "*HH", two
  * hex digits (either case) = XOR of every byte before the "*"; a wrong one is refused. Lines that

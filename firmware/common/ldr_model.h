@@ -2,12 +2,12 @@
  * The board's LDR and display-duty model as compile-time constants (nothing of it is computed on a
  * board: GCC folds the __builtin_pow/__builtin_log of constants). The robot derives its lit step
  * from it (robot/ldr.c), the scanner the time a frame must be held for the LDRs to decide
- * (scanner/frame_hold.h). The same model as the emulator's LDR part and parts-notes.md:
+ * (scanner/frame_hold.h). The same model as the emulator's LDR part and docs/parts.md:
  *
  *   R(E) = R10 (E / 10 lx)^-gamma,  G(E) = 1/R(E) + 1/R_dark   (G(0) = 1/R_dark)
  *   counts(G) = 1024 V / AVCC (ATmega328P datasheet §24.7) with the board's divider.
  *
- * The floor multiplexes: an LED is on for duty = 1/decoder_phases of the time (DESIGN.md). The
+ * The floor multiplexes: an LED is on for duty = 1/decoder_phases of the time (docs/architecture.md). The
  * conductance lags toward G(E) with tau_rise while brightening and tau_decay while darkening; with
  * the refresh period << tau, in the periodic steady state the on and off stretches pull equally:
  *     duty (G_on - G) / tau_rise = (1 - duty) (G - G_off) / tau_decay

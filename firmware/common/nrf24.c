@@ -1,7 +1,7 @@
 /*
  * nRF24L01+ driver; see nrf24.h. "PS §x" = nRF24L01+ Product Specification v1.0 section x.
  *
- * Facts relied on (PS §8.3, parts-notes.md "nRF24L01+"): a command starts when CSN falls and takes
+ * Facts relied on (PS §8.3, docs/parts.md "nrf24"): a command starts when CSN falls and takes
  * effect when CSN rises; the first byte shifted out is STATUS as it was *before* the command;
  * multi-byte registers are LSByte first; STATUS flags clear by writing 1; RX_P_NO = 7 when the RX
  * FIFO is empty; a transmission always ends with TX_DS or MAX_RT, and after MAX_RT the payload stays

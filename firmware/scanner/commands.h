@@ -1,4 +1,4 @@
-/* The scanner's host commands (DESIGN.md "Host protocol"). */
+/* The scanner's host commands (docs/host-protocol.md). */
 #ifndef LEDLOC_SCANNER_COMMANDS_H
 #define LEDLOC_SCANNER_COMMANDS_H
 

@@ -1,7 +1,7 @@
 /*
- * LED matrix refresh driver; see display.h for the interface and DESIGN.md for the wiring.
+ * LED matrix refresh driver; see display.h for the interface and docs/architecture.md for the wiring.
  *
- * Parts behaviour relied on (parts-notes.md, "74HC574 and 74HC138"):
+ * Parts behaviour relied on (docs/parts.md, "74HC574 and 74HC138"):
  *  - 74HC574 (NXP/TI datasheets, "Function table" and "Dynamic characteristics"): the eight D
  *    flip-flops load D on the LOW->HIGH edge of CP and ignore D otherwise; OE is tied low, so Q
  *    follows the loaded data; power-up contents are undefined (hence the blank until the first

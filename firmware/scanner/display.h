@@ -1,5 +1,5 @@
 /*
- * The LED matrix refresh driver (DESIGN.md "Reference revision rev-a"): four 74HC574 latches on a
+ * The LED matrix refresh driver (docs/architecture.md "Reference revision rev-a"): four 74HC574 latches on a
  * shared 8-bit data bus, one clock (CP) each, and a 74HC138 whose address A0..A2 hangs on bus bits
  * and whose active-high enable E3 blanks the whole matrix.
  *

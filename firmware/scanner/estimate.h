@@ -1,7 +1,7 @@
 /*
  * Position estimators: from the LED positions the robot's LDRs sit on to the robot's centre (and
- * heading). paper.md sections 2.4 and 2.5 (with the defects listed in geometry-notes.md corrected)
- * and a least-squares rigid fit of the whole ring (DESIGN.md "Search strategies and estimators").
+ * heading). the paper sections 2.4 and 2.5 (with the defects listed in docs/geometry.md corrected)
+ * and a least-squares rigid fit of the whole ring (docs/geometry.md "Search strategies").
  *
  * Units and frame: LED pitches, LED (row r, col c) at (x, y) = (c, r); headings in degrees
  * counter-clockwise from +x, in [0, 360). The heading is the direction of the robot's own +x axis:

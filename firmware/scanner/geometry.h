@@ -2,7 +2,7 @@
  * Plane geometry for the scanner's estimators (estimate.h), in IEEE single-precision float.
  *
  * Units: LED pitches. LED (row r, col c) sits at (x, y) = (c, r): x along columns, y along rows,
- * angles counter-clockwise from +x (DESIGN.md "Host protocol", coordinates).
+ * angles counter-clockwise from +x (docs/host-protocol.md, coordinates).
  *
  * Numeric representation: float. avr-gcc's float (and double) is IEEE 754 binary32 (24-bit
  * significand, relative step 2^-24 ~ 6e-8), the host's float is the same format, so the host tests

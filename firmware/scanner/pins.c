@@ -6,7 +6,7 @@
 #if !defined(BOARD_PIN_BUS_COUNT) || BOARD_PIN_BUS_COUNT != 8
 #error "scanner: the board's bus must list exactly 8 pins (D0..D7 of the 74HC574 latches)"
 #endif
-/* Four latches, one clock each: rows 0-7 / 8-15 x columns 0-7 / 8-15 (DESIGN.md, rev-a wiring). */
+/* Four latches, one clock each: rows 0-7 / 8-15 x columns 0-7 / 8-15 (docs/architecture.md, rev-a wiring). */
 #if !defined(BOARD_PIN_LATCH_CP_COUNT) || BOARD_PIN_LATCH_CP_COUNT != 4
 #error "scanner: the board must list exactly 4 latch clocks (latch_cp)"
 #endif

@@ -36,7 +36,7 @@
 
 #include <stdint.h>
 
-/* Ten time constants of the LDR's darkening (GL5528 class: tau ~30 ms, parts-notes.md). The
+/* Ten time constants of the LDR's darkening (GL5528 class: tau ~30 ms, docs/parts.md). The
  * conductance decays exponentially toward dark from up to ~1000 times its dark value (an LED right
  * underneath), so 5 tau still leaves it several times too bright (~50 counts low on rev-a); after
  * 10 tau the excess is ~5e-5 of where it started: below one count. */

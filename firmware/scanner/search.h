@@ -1,6 +1,6 @@
 /*
- * Search strategies: which LED(s) each LDR of the robot sits on (DESIGN.md "Search strategies and
- * estimators (device code)", paper.md section 2.3).
+ * Search strategies: which LED(s) each LDR of the robot sits on (docs/architecture.md "Search strategies and
+ * estimators (device code)", the paper section 2.3).
  *
  * A strategy is a pure state machine: it does no I/O, keeps no globals and never recurses. The
  * caller owns a search_t and drives it:
@@ -22,7 +22,7 @@
  *
  * Strategies
  *
- *   SEARCH_PAPER  the modified binary search exactly as paper.md section 2.3 describes. Columns:
+ *   SEARCH_PAPER  the modified binary search exactly as the paper section 2.3 describes. Columns:
  *                 the group of all columns is divided into two subgroups, each is lit separately
  *                 (all rows x the subgroup's columns); a subgroup is labelled 1 if ANY LDR saw
  *                 light; every labelled subgroup of more than one column is divided again, down to

@@ -46,7 +46,7 @@
 
 /* ---------------------------------------------------------------- reach at full duty, compile time */
 /* Beam: I(theta) = I0 cos^m(theta), m = -ln 2 / ln cos(half angle); at lateral r and height h,
- * E = I0 h^(m+1) / d^(m+3), d^2 = r^2 + h^2 (the emulator's LDR part and parts-notes.md). */
+ * E = I0 h^(m+1) / d^(m+3), d^2 = r^2 + h^2 (the emulator's LDR part and docs/parts.md). */
 #define VERIFY_M (-__builtin_log(2.0) / __builtin_log(__builtin_cos(BOARD_OPTICS_LED_HALF_ANGLE_DEG * 3.14159265358979 / 180.0)))
 #define VERIFY_H_M (BOARD_ROBOT_SENSOR_HEIGHT_MM / FRAME_HOLD_MM_PER_M)
 /* The illuminance (LED alone, on all the time) whose steady conductance is g: G(E) inverted. */

@@ -1,6 +1,6 @@
 /*
  * Host test support: a tiny check framework and the ideal sensing model that the device code is
- * tested against (the oracle). Written from the model's definition (geometry-notes.md), in double
+ * tested against (the oracle). Written from the model's definition (docs/geometry.md), in double
  * precision, independently of the code under test:
  *
  *   LED (r, c) is at (x, y) = (c, r) pitches. The robot at (x, y) with heading th (degrees CCW from

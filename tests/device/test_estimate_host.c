@@ -2,9 +2,9 @@
  * Host tests of firmware/scanner/estimate.c.
  *
  * Oracles: exact geometry (points generated on a known circle / ring in double precision, so the
- * answer is known), the statuses the degenerate inputs must give (geometry-notes.md "The paper's
+ * answer is known), the statuses the degenerate inputs must give (docs/geometry.md "The paper's
  * equations: defects to handle"), the rounding-error floor of a fit to nearest-LED positions
- * (geometry-notes.md: sigma ~ 0.289 / sqrt(k) per axis, mean ~ 0.13, p95 ~ 0.25 for k = 8), and
+ * (docs/geometry.md: sigma ~ 0.289 / sqrt(k) per axis, mean ~ 0.13, p95 ~ 0.25 for k = 8), and
  * an end-to-end run through the Gray search on the ideal sensing model (sim.h).
  */
 #include "estimate.h"
@@ -184,7 +184,7 @@ static void test_circle3_degenerate(void)
 
 /* ---------------------------------------------------------------- two points and the radius */
 
-/* The printed eqs. 13-15 (geometry-notes.md: wrong unless the chord is horizontal or vertical). */
+/* The printed eqs. 13-15 (docs/geometry.md: wrong unless the chord is horizontal or vertical). */
 static void printed_eqs_14_15(double x1, double y1, double x2, double y2, double R, double c[2][2])
 {
     double xa = x1 + (x2 - x1) / 2, ya = y1 + (y2 - y1) / 2;  /* eqs. 6-7 */
@@ -431,7 +431,7 @@ static void test_rigid_rounded(void)
     printf("rigid fit, 8 LDRs rounded to the nearest LED: error mean %.3f p95 %.3f max %.3f pitch; "
            "heading mean %.2f p95 %.2f deg\n", mean, p95, worst, hmean, hp95);
     CHECK(bad == 0, "rounded: %u fits failed", bad);
-    /* floor: sigma 0.289 / sqrt(8) = 0.102 per axis -> mean ~0.13, p95 ~0.25 (geometry-notes.md) */
+    /* floor: sigma 0.289 / sqrt(8) = 0.102 per axis -> mean ~0.13, p95 ~0.25 (docs/geometry.md) */
     CHECK(mean < 0.16 && p95 < 0.32, "rounded: mean %.3f p95 %.3f above the rounding floor", mean, p95);
     /* all 8 LDRs: the ring centroid is the centre, so t = the points' centroid and the error is at
      * most the largest rounding error, sqrt(2) / 2 */
@@ -529,7 +529,7 @@ static void test_gray_end_to_end(void)
     CHECK(bad_led == 0, "end to end: %u points not within rho of their LDR", bad_led);
     CHECK(bad_status == 0, "end to end: %u unexpected statuses", bad_status);
     CHECK(fixes > attempts * 9 / 10, "end to end: only %u fixes of %u", fixes, attempts);
-    /* geometry-notes.md, rho = 0.35 / 0.5: mean 0.12 / 0.13, p95 0.27 / 0.28 */
+    /* docs/geometry.md, rho = 0.35 / 0.5: mean 0.12 / 0.13, p95 0.27 / 0.28 */
     CHECK(mean < 0.18 && p95 < 0.35, "end to end: mean %.3f p95 %.3f", mean, p95);
 }
 

@@ -1,8 +1,8 @@
 /*
  * Host tests of firmware/scanner/search.c against the ideal sensing model (sim.h).
  *
- * Oracles: the frame counts that follow from each strategy's definition (paper.md section 2.3,
- * geometry-notes.md "Frames per fix"), the display's constraint (every pattern is a set of rows x a
+ * Oracles: the frame counts that follow from each strategy's definition (the paper section 2.3,
+ * docs/geometry.md "Search strategies"), the display's constraint (every pattern is a set of rows x a
  * set of columns), and each LDR's visible set computed directly from the pose in double precision.
  */
 #include "search.h"
@@ -124,7 +124,7 @@ static void test_gray_code(void)
     }
 }
 
-/* One visible LED anywhere: the frame counts of geometry-notes.md, and the LED recovered. */
+/* One visible LED anywhere: the frame counts of docs/geometry.md, and the LED recovered. */
 static void test_single_led(void)
 {
     search_t s;
@@ -530,7 +530,7 @@ static void test_gray_boundaries(void)
 }
 
 /* The paper search's mean frame count with the whole ring on the floor, for comparison with
- * geometry-notes.md ("typical means: 34 / 57 / 80 / 103 frames at rho = 0.35 / 0.5 / 0.71 / 1.0").
+ * docs/geometry.md ("typical means: 34 / 57 / 80 / 103 frames at rho = 0.35 / 0.5 / 0.71 / 1.0").
  * Printed, and checked within 5 %: the notes' pose distribution is not stated. */
 static void test_paper_frame_means(void)
 {

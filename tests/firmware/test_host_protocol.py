@@ -1,4 +1,4 @@
-"""The scanner's host protocol (DESIGN.md "Host protocol", firmware/common/hostproto.h), end to end.
+"""The scanner's host protocol (docs/host-protocol.md, firmware/common/hostproto.h), end to end.
 
 Only the host's view is used: the `scanner` client and its pyserial-like `scanner_port`. So this suite
 runs unchanged against the emulated bench and against a real UNO (--bench=serial --port=...).
@@ -25,7 +25,7 @@ from ledloc.testing.examples import examples
 LINE_MAX = 96            # bytes before "\n" ("\r" excluded), checksum included
 PRINTABLE = (0x20, 0x7E)  # the only bytes a line may contain
 COMMANDS = ("ID", "STAT")  # the argument-less commands, whose every line this suite can predict
-ARGUMENT_COMMANDS = ("SHOW", "LOC")  # DESIGN.md's commands with arguments: not modelled here
+ARGUMENT_COMMANDS = ("SHOW", "LOC")  # docs/architecture.md's commands with arguments: not modelled here
 BITS_PER_CHAR = 10       # 8N1: start bit, 8 data bits, stop bit
 SEMVER = re.compile(r"\d+\.\d+\.\d+")
 WIRE_LINE = re.compile(rb"(?P<text>[\x20-\x7e]*)\*(?P<hh>[0-9A-F]{2})\r\n")
@@ -35,7 +35,7 @@ WIRE_LINE = re.compile(rb"(?P<text>[\x20-\x7e]*)\*(?P<hh>[0-9A-F]{2})\r\n")
 
 
 def nmea(text: str | bytes) -> int:
-    """The checksum as DESIGN.md defines it: XOR of every byte before the '*'."""
+    """The checksum as docs/architecture.md defines it: XOR of every byte before the '*'."""
     data = text.encode("latin-1") if isinstance(text, str) else text
     return reduce(xor, data, 0)
 

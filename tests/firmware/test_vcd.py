@@ -1,5 +1,5 @@
 """A VCD of one display refresh: written from the bench, read back as a waveform viewer would, with
-the signals and edges the refresh sequence of DESIGN.md prescribes."""
+the signals and edges the refresh sequence of docs/architecture.md prescribes."""
 
 from __future__ import annotations
 

@@ -28,7 +28,7 @@ PRINTABLE_TEXT = st.text(st.characters(min_codepoint=0x20, max_codepoint=0x7E))
 
 
 def nmea(data: bytes) -> int:
-    """DESIGN.md's checksum: XOR of every byte before the '*'."""
+    """docs/architecture.md's checksum: XOR of every byte before the '*'."""
     return reduce(xor, data, 0)
 
 

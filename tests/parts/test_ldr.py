@@ -1,5 +1,5 @@
 """The ldr part (emulator/parts/ldr.c) against its oracles: the GL5528's time constants and levels in the
-board file, parts-notes.md's LED figures, and the independent reference (ledloc.reference.optics).
+board file, docs/parts.md's LED figures, and the independent reference (ledloc.reference.optics).
 
 Bench: two boards running the idle image (they only sleep), named as on the rig — "scanner" with the
 LED matrix part, wired from the board file's matrix map, and "robot" with the ldr part and the light
@@ -48,10 +48,10 @@ E2E_PROBE_S = 0.005             # ... this far apart (60 ms: the LDR is most of 
 SETTLE_TAUS = 25                # exp(-25) ~ 1e-11: settled for any comparison here
 LUX_10 = 10.0                   # GL5528: R10 is specified at 10 lx
 LED = (8, 8)                    # an LED well inside the floor
-# parts-notes.md, "LDR (CdS, GL5528 class) and LED light": one LED at h = 5 mm.
+# docs/geometry.md, "Optics and LDR model": one LED at h = 5 mm.
 PARTS_NOTES_LUX = {0.0: 2e5, 10.0: 370.0, 20.0: 3.0}
 PARTS_NOTES_TOLERANCE = 0.04    # the notes round to one or two figures (3.095 lx is "3 lx")
-HAND_COUNTS_DS = {0.0: 1013, LUX_10: 610}  # parts-notes.md, LDR to GND, 10 kOhm to 5 V (data sheet scale)
+HAND_COUNTS_DS = {0.0: 1013, LUX_10: 610}  # docs/parts.md, LDR to GND, 10 kOhm to 5 V (data sheet scale)
 
 # simavr 1.6 avr_adc.h: enum ADC_MUX_*; avr_adc_mux_t is {kind:3, gain:8, diff:8, src:13}, which GCC
 # packs from bit 0, and simavr raises ADC_IRQ_OUT_TRIGGER with the low 32 bits of it.
@@ -263,7 +263,7 @@ def test_dark_and_10_lux_levels_match_the_board_constants(pair: Bench, board: Bo
         assert raised == round(pair.light.voltage_mv(k))
         count = raised * 0x3FF // board.robot.aref_mv  # simavr avr_adc.c: (mV * 0x3ff) / vref
         assert count == device_adc_count(mv, board.robot.aref_mv)
-        if has_parts_notes_parts(board):  # parts-notes.md's data-sheet counts, 1023 vs 1024
+        if has_parts_notes_parts(board):  # docs/parts.md's data-sheet counts, 1023 vs 1024
             assert abs(count - HAND_COUNTS_DS[lux]) <= 1
 
 

@@ -1,5 +1,5 @@
 """nRF24L01+ (2.4 GHz transceiver with Enhanced ShockBurst) against its datasheet: the Nordic nRF24L01+
-Product Specification v1.0 ("PS"), and the nRF24L01+ section of /work/shared/parts-notes.md where the
+Product Specification v1.0 ("PS"), and docs/parts.md ("nrf24") where the
 PS leaves a choice open.
 
 The radios live on the idle host board and are driven through their IRQs (tests/parts/nrf24_driver.py):
@@ -234,7 +234,7 @@ def test_multi_byte_register_round_trip(new_radios, reg, value):
 @pytest.mark.parametrize("reg", ADDRESS_REGISTERS, ids=reg_id)
 def test_short_write_keeps_the_upper_bytes(radio, reg, n):
     """A W_REGISTER with fewer data bytes than the register writes the low bytes only (bytes go in LSByte
-    first, §8.3.1; parts-notes: "a short write leaves the upper bytes as they were")."""
+    first, §8.3.1; docs/parts.md: "a short write leaves the upper bytes as they were")."""
     new = bytes([0x11 * (i + 1) for i in range(n)])
     radio.write(reg, new)
     assert radio.read(reg, 5) == new + dict(RESET)[reg][n:]
@@ -249,7 +249,7 @@ WRITABLE = {  # values the PS allows in each single-byte register (Table 28)
     Reg.SETUP_RETR: st.integers(0, 0xFF),
     Reg.RF_CH: st.integers(0, 0x7F),
     # RF_DR_LOW/RF_DR_HIGH '11' is reserved, CONT_WAVE and PLL_LOCK are test modes; bit 0 reads back
-    # as written (parts-notes: drivers verify the write by reading it back).
+    # as written (docs/parts.md: drivers verify the write by reading it back).
     Reg.RF_SETUP: st.tuples(st.sampled_from(sorted(RATE_BITS.values())), st.integers(0, 3), st.integers(0, 1))
                     .map(lambda t: t[0] | t[1] << 1 | t[2]),
     **{Reg(Reg.RX_ADDR_P2 + p): st.integers(0, 0xFF) for p in range(4)},
@@ -319,7 +319,7 @@ SETTERS = [pytest.param(RX_DR, set_rx_dr, MASK_RX_DR, id="RX_DR"),
 @pytest.mark.parametrize(("flag", "setter", "mask"), SETTERS)
 def test_status_shifted_out_is_the_value_before_the_command(pair, flag, setter, mask):
     """§8.3.1: STATUS is shifted out while the command word shifts in, so the W_REGISTER that clears a flag
-    returns STATUS with the flag still set (parts-notes: drivers read MAX_RT from that reply)."""
+    returns STATUS with the flag still set (docs/parts.md: drivers read MAX_RT from that reply)."""
     radio = setter(*pair)
     before = radio.clear(flag)
     assert flag_set(before, flag), f"the clearing write returned STATUS {before:#04x} without the flag"
@@ -395,7 +395,7 @@ def test_tx_fifo_is_full_after_three_payloads_and_flush_tx_empties_it(radio, pow
 
 def test_rx_fifo_holds_three_payloads_in_order_and_drops_a_fourth(pair):
     """§8.4: 3-level RX FIFO, read first in first out; FIFO_STATUS RX_FULL (Table 28); a packet that
-    finds it full is not stored (parts-notes). NO_ACK packets, so no retransmission interferes."""
+    finds it full is not stored (docs/parts.md). NO_ACK packets, so no retransmission interferes."""
     ptx, prx = pair
     link(ptx, prx, width=4, ptx_feature=EN_DYN_ACK)
     sent = [bytes([0x10 * (k + 1)] * 4) for k in range(4)]
@@ -774,7 +774,7 @@ def test_prx_listens_only_after_rx_settling(pair, lead_us, received):
 
 # -- ACTIVATE and unmodelled features ----------------------------------------------------------------
 def test_activate_is_accepted_as_a_no_op(radio):
-    """ACTIVATE 0x50 0x73 is an nRF24L01 (non-plus) command; drivers send it to probe the chip (parts-notes):
+    """ACTIVATE 0x50 0x73 is an nRF24L01 (non-plus) command; drivers send it to probe the chip (docs/parts.md):
     the nRF24L01+ model takes it as a no-op, logs nothing, and changes no register. A second ACTIVATE
     (on the non-plus chip it toggles the features) is a no-op as well."""
     for _ in range(2):

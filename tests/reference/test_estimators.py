@@ -1,5 +1,5 @@
 """Reference estimators: exact on exact inputs, reasoned failures on degenerate ones, the paper's printed
-eqs. 14-15 shown wrong, and the error study of geometry-notes reproduced."""
+eqs. 14-15 shown wrong, and the error study of docs/geometry.md reproduced."""
 
 from __future__ import annotations
 
@@ -185,7 +185,7 @@ def test_two_point_degenerate_inputs_are_reasoned() -> None:
 
 
 def test_printed_eqs_14_15_return_the_points_themselves_for_a_diagonal_chord() -> None:
-    """geometry-notes: p1 = (0, 0), p2 = (2, 2), R = 2 must give the centres (2, 0) and (0, 2)."""
+    """docs/geometry.md: p1 = (0, 0), p2 = (2, 2), R = 2 must give the centres (2, 0) and (0, 2)."""
     robot = Robot(sensor_count=4, radius=2.0)
     correct = two_points_radius((0, 0), 0, (2, 2), 1, robot)
     assert _same_points(correct.candidates, [(0.0, 2.0), (2.0, 0.0)])
@@ -300,7 +300,7 @@ def test_paper_fix_uses_three_points_else_two_else_fails() -> None:
 STUDY_POSES = 2000
 STUDY_SEED = 2024
 
-# geometry-notes, "Estimators: errors (mean / p95, pitch) on 16x16, R = 2.25".
+# docs/geometry.md, "Estimators: errors (mean / p95, pitch) on 16x16, R = 2.25".
 NOTES_ERRORS = {
     "paper 3-point": {0.35: (0.33, 0.89), 0.5: (0.79, 3.47), 0.71: (1.23, 3.76), 1.0: (1.41, 4.15)},
     "rigid fit, gray + complements": {
@@ -348,7 +348,7 @@ class _Study:
 
 
 def _pair_statistics(study: _Study, rho: float, sensors: list[int], pts: np.ndarray) -> None:
-    """geometry-notes' degenerate-input rates: opposite pairs > 2R apart, neighbours with y1 = y2."""
+    """docs/geometry.md' degenerate-input rates: opposite pairs > 2R apart, neighbours with y1 = y2."""
     at = dict(zip(sensors, pts, strict=True))
     for k in range(8):
         opposite, neighbour = (k + 4) % 8, (k + 1) % 8
@@ -442,14 +442,14 @@ def test_largest_triangle_beats_the_papers_first_three(study: _Study) -> None:
 
 
 def test_rigid_fit_heading_errors_are_a_few_degrees(study: _Study) -> None:
-    """geometry-notes: about 1-2 degrees mean, 3-5 degrees p95 for rho = 0.5 ... 1.0."""
+    """docs/geometry.md: about 1-2 degrees mean, 3-5 degrees p95 for rho = 0.5 ... 1.0."""
     for rho in (0.5, 0.71, 1.0):
         mean, p95 = _mean_p95(study.headings[rho])
         assert 0.5 <= mean <= 2.5 and 2.0 <= p95 <= 6.0, (rho, mean, p95)
 
 
 def test_degenerate_inputs_occur_as_often_as_geometry_notes_say(study: _Study) -> None:
-    """geometry-notes (rho = 0.5 ... 1.5): opposite sensors' points further apart than 2R in 14-34 % of
+    """docs/geometry.md (rho = 0.5 ... 1.5): opposite sensors' points further apart than 2R in 14-34 % of
     pairs, y1 = y2 in 17-25 % of neighbouring pairs, the first three points collinear in 2-12 % of poses."""
     for rho in (0.5, 0.71, 1.0):
         far, level = (study.pairs[rho][kind] for kind in ("opposite > 2R", "neighbours y1 = y2"))

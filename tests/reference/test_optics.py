@@ -1,5 +1,5 @@
 """The reference light/LDR/ADC model (ledloc.reference.optics) against hand-checked figures and its own
-physics: parts-notes.md's LED illuminances and ADC counts, symmetry and monotonicity properties, and
+physics: docs/parts.md's LED illuminances and ADC counts, symmetry and monotonicity properties, and
 the closed-form first-order response against an independent numerical integration of the ODE.
 No emulator here.
 """
@@ -28,7 +28,7 @@ from ledloc.reference.optics import (
 )
 from tests.conftest import require_parts_notes_parts
 
-# parts-notes.md, "LDR (CdS, GL5528 class) and LED light".
+# docs/geometry.md, "Optics and LDR model".
 WHITE_LED_HALF_ANGLE_DEG = 30.0
 WHITE_LED_BEAM_M = 4.8              # "m = -ln 2 / ln cos 30 deg ~ 4.8"
 PARTS_NOTES_LUX = {0.0: 2e5, 10.0: 370.0, 20.0: 3.0}   # one LED at h = 5 mm, lateral offset in mm
@@ -155,7 +155,7 @@ def test_more_light_never_reads_darker(model: Model, x: float, y: float, heading
 
 
 def test_hand_checked_counts(board: Board, model: Model) -> None:
-    """parts-notes.md's counts (data-sheet conversion) for the board's GL5528 constants and divider."""
+    """docs/parts.md's counts (data-sheet conversion) for the board's GL5528 constants and divider."""
     require_parts_notes_parts(board)
     assert (board.ldr.divider, board.ldr.r_fixed_ohm, board.robot.avcc_mv) == ("ldr-to-gnd", 10_000.0, 5000)
     for lux, count in HAND_COUNTS.items():
@@ -287,7 +287,7 @@ def test_sensing_range_is_where_one_led_meets_the_threshold(model: Model, board:
 
 def test_rev_a_sensing_range() -> None:
     """The reference revision's file puts the sensing range at 0.75 pitch (1.00 lit continuously),
-    computed by hand from parts-notes.md's LED model: 24 lx while on at d = 15.9 mm, h = 5 mm."""
+    computed by hand from docs/parts.md's LED model: 24 lx while on at d = 15.9 mm, h = 5 mm."""
     rev_a = Model.from_board(load_board("rev-a"))
     assert rev_a.sensing_range_pitch() == pytest.approx(REV_A_SENSING_RANGE_PITCH, abs=0.01)
     assert rev_a.sensing_range_pitch(duty=1.0) == pytest.approx(REV_A_CONTINUOUS_RANGE_PITCH, abs=0.01)

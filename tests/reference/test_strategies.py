@@ -1,4 +1,4 @@
-"""Reference search strategies: frame sequences from the paper's text, frame counts from geometry-notes,
+"""Reference search strategies: frame sequences from the paper's text, frame counts from docs/geometry.md,
 per-sensor decoding, and the rule that every frame is a set of rows x a set of columns."""
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ G = 16
 LOG2_G = 4
 few = settings(max_examples=40, deadline=None)
 
-# geometry-notes, "Frames per fix": mean frames of the paper's search on 16 x 16, R = 2.25, N = 8.
+# docs/geometry.md, "Frames per fix": mean frames of the paper's search on 16 x 16, R = 2.25, N = 8.
 NOTES_PAPER_MEAN_FRAMES = {0.35: 34, 0.5: 57, 0.71: 80, 1.0: 103}
 MEAN_FRAMES_TOLERANCE = 0.08
 STUDY_POSES = 2000
@@ -113,7 +113,7 @@ def test_paper_search_extremes() -> None:
     nothing = PaperSearch(GRID, 8).run(only())
     assert len(nothing.frames) == 2 and nothing.labelled == frozenset()  # both halves dark: done
     everything = PaperSearch(GRID, 8).run(only(*range(G * G)))
-    assert len(everything.frames) == 2 * G**2 - 2  # geometry-notes: every LED labelled
+    assert len(everything.frames) == 2 * G**2 - 2  # docs/geometry.md: every LED labelled
     assert everything.labelled == frozenset(range(G * G))
 
 
@@ -343,7 +343,7 @@ def _table(rows: Sequence[Sequence[object]]) -> str:
 
 def test_paper_search_mean_frames_match_geometry_notes(capsys: pytest.CaptureFixture[str]) -> None:
     """Mean frames per fix of the paper's search over random poses (centre uniform with the ring within
-    the LED span, heading uniform), 16 x 16, R = 2.25, N = 8: geometry-notes' 34 / 57 / 80 / 103."""
+    the LED span, heading uniform), 16 x 16, R = 2.25, N = 8: docs/geometry.md' 34 / 57 / 80 / 103."""
     rows: list[list[object]] = [
         ["rho", "paper (ours)", "paper (notes)", "raster", "line", "gray", "gray_min"]
     ]

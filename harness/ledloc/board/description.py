@@ -238,7 +238,7 @@ class Robot(Controller):
         "ldr": Signal(analog=True, is_list=True),
         "radio_csn": Signal(),
         "radio_ce": Signal(),
-        # DESIGN.md: the radio IRQ wakes the robot from sleep through an external interrupt.
+        # docs/architecture.md: the radio IRQ wakes the robot from sleep through an external interrupt.
         "radio_irq": Signal(functions=("INT0", "INT1")),
         **_SPI_SIGNALS,
         "servo_left": Signal(),

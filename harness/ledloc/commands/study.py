@@ -3,7 +3,7 @@ paper's pipeline beside the better one.
 
 Quantities, for a robot of the board's ring radius with N LDRs on grids of G x G LEDs, LDRs that see
 every LED within the sensing range rho (pitches: the paper's "pixels" are undefined, see
-geometry-notes.md), poses with the ring inside the LED span and uniform heading:
+docs/geometry.md), poses with the ring inside the LED span and uniform heading:
 
 - full detection (Fig. 19): the fraction of poses in which every LDR sees at least one LED, against N
   for several rho;
@@ -207,7 +207,7 @@ def device_rows(board_name: str, rho: float, count: int, seed: int) -> list[Row]
                 fix = locate(client, board, strategy, estimator)
                 if fix.ok:
                     errors[name].append(math.hypot(fix.x - pose.x, fix.y - pose.y))
-                if name == "paper":  # its rows phase attributes every LED an LDR sees (geometry-notes.md)
+                if name == "paper":  # its rows phase attributes every LED an LDR sees (docs/geometry.md)
                     full += all(s.detected for s in fix.sensors)
                     seen.extend(s.count if s.detected else 0 for s in fix.sensors)
     n = board.robot.sensor_count

@@ -1,4 +1,4 @@
-"""Host client for the scanner's line protocol (DESIGN.md, "Host protocol").
+"""Host client for the scanner's line protocol (docs/host-protocol.md).
 
 Written only against pyserial's `Serial` interface (write, read_until, timeout,
 reset_input_buffer), so the same client drives an emulated scanner (EmulatedSerial, simulated

@@ -184,7 +184,7 @@ def circle3(points: Sequence[Sequence[float]] | np.ndarray, triple: str = LARGES
     A (x^2 + y^2) + B x + C y + D = 0, from which eqs. 2-3 follow (they are right as printed). With more
     than three points it uses, by default, the triple spanning the largest triangle (``LARGEST_AREA``):
     near-collinear triples put the centre far off for a small error in a point and cause most of the
-    paper estimator's large errors (geometry-notes); ``triple=FIRST`` takes the first three, as the
+    paper estimator's large errors (docs/geometry.md); ``triple=FIRST`` takes the first three, as the
     paper does. No heading: a circle does not say which sensor is which.
     """
     pts = _points(points)

@@ -1,6 +1,6 @@
 """Reference geometry: the LED floor, the robot's sensor ring, and which LEDs each sensor sees.
 
-Written from the paper (sections 2 and 4) and DESIGN.md, independently of the firmware and of the
+Written from the paper (sections 2 and 4) and docs/architecture.md, independently of the firmware and of the
 emulator's C light model, so tests can compare device output with it.
 
 Coordinates are in LED pitches from LED (row 0, col 0): x along columns, y along rows; LED (row r,

@@ -2,8 +2,8 @@
 the physics and the data sheets, independently of the emulator's C model (emulator/parts/ldr.c), so
 a test can compare the emulated (or real) device with it.
 
-Sources: parts-notes.md ("LDR (CdS, GL5528 class) and LED light", "ATmega328P ADC and simavr's ADC"),
-DESIGN.md ("Physical models"), the ATmega328P data sheet (Atmel-8271) §24.
+Sources: docs/parts.md ("ldr") and docs/simavr.md ("ADC"),
+docs/geometry.md ("Optics and LDR model"), the ATmega328P data sheet (Atmel-8271) §24.
 
 Coordinates here are millimetres in the floor plane (LED (row 0, col 0) at the origin, x along the
 columns, y along the rows; LED (r, c) at (c * pitch, r * pitch)), headings in degrees counter-clockwise
@@ -242,7 +242,7 @@ class Divider:
 
 def adc_count(v_mv: ArrayLike, vref_mv: float) -> np.ndarray:
     """The conversion result of a real ATmega328P (data sheet §24.7): ADC = floor(V_in * 1024 / V_ref),
-    at most 1023 (and at least 0). The parts-notes.md figures (1013 dark, 610 at 10 lx ...) are these."""
+    at most 1023 (and at least 0). The docs/parts.md figures (1013 dark, 610 at 10 lx ...) are these."""
     v = np.asarray(v_mv, dtype=float)
     counts = np.floor(v * ADC_FULL_SCALE_DATASHEET / vref_mv)
     return np.clip(counts, 0, ADC_MAX).astype(int)
