@@ -418,9 +418,9 @@ def test_rev_a_pins_and_latches_match_the_file() -> None:
 
 
 def test_rev_a_matrix_wiring_is_the_design() -> None:
-    # docs/architecture.md "Reference revision rev-a": latch 0 drives rows 0-7 in columns 0-7, latch 1 rows 8-15 in
-    # columns 0-7, latch 2 rows 0-7 in columns 8-15, latch 3 rows 8-15 in columns 8-15; decoder output Yj
-    # switches on columns j and j + 8.
+    # docs/architecture.md "Reference revision rev-a": latch 0 drives rows 0-7 in columns 0-7,
+    # latch 1 rows 8-15 in columns 0-7, latch 2 rows 0-7 in columns 8-15, latch 3 rows 8-15 in
+    # columns 8-15; decoder output Yj switches on columns j and j + 8.
     matrix = load_board("rev-a").matrix
     quadrant = {0: (0, 0), 1: (8, 0), 2: (0, 8), 3: (8, 8)}
     lit = {}

@@ -9,7 +9,7 @@ light link (emulator/src/light.c) hands it every change of the scanner's matrix 
 repeats a board constant); afterwards the pose and the ambient light are settable properties and
 each LDR's illuminance, resistance and divider voltage can be read at the robot board's present.
 
-Coordinates are those of the host protocol (docs/architecture.md): LED pitches from LED (row 0, col 0), x along
+Coordinates are those of the host protocol (docs/geometry.md): LED pitches from LED (row 0, col 0), x along
 the columns, y along the rows, heading in degrees counter-clockwise from +x.
 """
 
