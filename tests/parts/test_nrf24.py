@@ -775,8 +775,8 @@ def test_prx_listens_only_after_rx_settling(pair, lead_us, received):
 # -- ACTIVATE and unmodelled features ----------------------------------------------------------------
 def test_activate_is_accepted_as_a_no_op(radio):
     """ACTIVATE 0x50 0x73 is an nRF24L01 (non-plus) command; drivers send it to probe the chip
-    (docs/parts.md): the nRF24L01+ model takes it as a no-op, logs nothing, and changes no register. A second ACTIVATE
-    (on the non-plus chip it toggles the features) is a no-op as well."""
+    (docs/parts.md): the nRF24L01+ model takes it as a no-op, logs nothing, and changes no register. A
+    second ACTIVATE (on the non-plus chip it toggles the features) is a no-op as well."""
     for _ in range(2):
         radio.log_lines()
         reply = radio.activate()
