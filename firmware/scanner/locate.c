@@ -54,6 +54,8 @@ static const char *const sensor_names[] PROGMEM = {
 };
 
 #define LOCATE_DEFAULT_STRATEGY SEARCH_GRAY
+#define LOCATE_DEFAULT_ESTIMATOR LOCATE_RIGID_FIT
+#define LOCATE_PAPER_ESTIMATOR LOCATE_CIRCLE3 /* the paper's own pipeline: LOC paper, no estimator */
 #define LOCATE_MILLI 1000.0f
 #define LOCATE_CENTI 100.0f
 #define LOCATE_HEX_LEDS 4u /* LEDs per hex digit of the SHOW BITS format */
@@ -90,7 +92,7 @@ static bool parse(hostproto_args_t *args, locate_request_t *req)
 {
     bool have_strategy = false, have_estimator = false;
     req->strategy = LOCATE_DEFAULT_STRATEGY;
-    req->estimator = LOCATE_RIGID_FIT;
+    req->estimator = LOCATE_DEFAULT_ESTIMATOR;
     req->trace = false;
     req->verify = false;
     for (const char *token; (token = hostproto_next_token(args)) != NULL;) {
@@ -115,7 +117,7 @@ static bool parse(hostproto_args_t *args, locate_request_t *req)
         }
     }
     if (!have_estimator && req->strategy == SEARCH_PAPER)
-        req->estimator = LOCATE_CIRCLE3; /* the paper's own pipeline */
+        req->estimator = LOCATE_PAPER_ESTIMATOR;
     return true;
 }
 

@@ -12,13 +12,15 @@ from ctypes import c_char, c_char_p, c_double, c_int, c_size_t, c_uint8, c_uint1
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from ledloc.board import firmware
+
 from . import capi as emu
 
 if TYPE_CHECKING:
     from ledloc.emu.bench import Bench
 
-MAX_ADDRESS = 5   # emulator/parts/air_packet.h
-MAX_PAYLOAD = 32
+MAX_ADDRESS = firmware.define("emulator/parts/air_packet.h", "AIR_MAX_ADDRESS")
+MAX_PAYLOAD = firmware.define("emulator/parts/air_packet.h", "AIR_MAX_PAYLOAD")
 DROPPED, CORRUPTED, DELAYED, MUTED, BURST = 1, 2, 4, 8, 16  # enum lle_air_fate
 
 

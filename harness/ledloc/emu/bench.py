@@ -15,6 +15,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
 from weakref import WeakValueDictionary
 
+from ledloc.board import firmware
+
 from . import capi as emu
 
 if TYPE_CHECKING:
@@ -31,8 +33,8 @@ class RunHooks(Protocol):
     def before_run(self) -> None: ...
     def after_run(self) -> None: ...
 
-MATRIX_BITMAP_BYTES = 32  # emulator/parts/matrix.h: 256 LEDs, a bit each
-DEFAULT_UART_BAUD = 115_200
+MATRIX_BITMAP_BYTES = firmware.define("emulator/parts/matrix.h", "MATRIX_BITMAP_BYTES")  # a bit per LED
+DEFAULT_UART_BAUD = firmware.define("emulator/src/uart_bridge.c", "UART_DEFAULT_BAUD")  # the host line's
 
 
 class BenchError(RuntimeError):

@@ -20,6 +20,7 @@ from ctypes import (
 )
 from functools import cache
 
+from ledloc.board import firmware
 from ledloc.paths import EMULATOR_LIB
 
 API_VERSION = 1
@@ -36,7 +37,9 @@ LLE_ERR_SIMAVR = -7
 LLE_ERR_STRICT = -8
 
 # enum lle_reset_cause, by the names the harness uses.
-RESET_CAUSES = {"power-on": 0, "external": 1, "brown-out": 2, "watchdog": 3}
+# enum lle_reset_cause, named as the fault plans and the CLI name them (LLE_RESET_BROWN_OUT: "brown-out").
+RESET_CAUSES = {name.removeprefix("LLE_RESET_").lower().replace("_", "-"): value for name, value in
+                firmware.enum_members("emulator/include/ledloc_emu.h", "LLE_RESET_POWER_ON").items()}
 
 u8p = POINTER(c_uint8)
 u32p = POINTER(c_uint32)

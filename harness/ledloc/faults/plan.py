@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from ledloc.board.wiring import LATCH_BITS
+from ledloc.emu import capi as emu
 from ledloc.emu.light import LDR_PART, ROBOT
 from ledloc.emu.wiring import DECODER, MATRIX, RADIO_OF, latch_name
 
@@ -45,7 +46,7 @@ if TYPE_CHECKING:
     from ledloc.emu.bench import Bench
 
 MS = 1_000_000  # ns
-RESET_CAUSES = ("power-on", "external", "brown-out", "watchdog")
+RESET_CAUSES = tuple(emu.RESET_CAUSES)  # enum lle_reset_cause
 MAINS_HZ = (50, 60)
 
 

@@ -10,18 +10,30 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ledloc.board import firmware
 from ledloc.board.description import Board
 from ledloc.host.client import ProtocolError, Reply, ScannerClient
 
-STRATEGIES = ("paper", "gray", "raster")
-ESTIMATORS = ("circle3", "two-points", "rigid-fit")
-DEFAULT_STRATEGY = "gray"
-DEFAULT_ESTIMATOR = "rigid-fit"
-PAPER_ESTIMATOR = "circle3"  # the paper's own pipeline: LOC paper without an estimator
+# What LOC takes and does, read from the firmware (ledloc.board.firmware), never restated here.
+_LOCATE_C, _SEARCH_H = "firmware/scanner/locate.c", "firmware/scanner/search.h"
+_CHECK_H = "firmware/scanner/check.h"
+STRATEGIES = firmware.name_table(_LOCATE_C, "strategy_names", _SEARCH_H)
+ESTIMATORS = firmware.name_table(_LOCATE_C, "estimator_names", _LOCATE_C)
 
-CHECK_FRAMES = 2  # firmware/scanner/check.h: after every search, the whole floor lit, then dark,
-CHECK_MAX_FRAMES = 3  # and the column sinks off when an LDR saw the dark floor lit
-VERIFY_MAX_ITEMS = 32  # firmware/scanner/verify.h: LEDs tested by LOC VERIFY, one frame each at most
+
+def _estimator(define: str) -> str:
+    return ESTIMATORS[firmware.enum_value(_LOCATE_C, firmware.define_text(_LOCATE_C, define))]
+
+
+DEFAULT_STRATEGY = STRATEGIES[firmware.enum_value(_SEARCH_H, firmware.define_text(_LOCATE_C,
+                                                                                    "LOCATE_DEFAULT_STRATEGY"))]
+DEFAULT_ESTIMATOR = _estimator("LOCATE_DEFAULT_ESTIMATOR")
+PAPER_ESTIMATOR = _estimator("LOCATE_PAPER_ESTIMATOR")  # the paper's own pipeline: LOC paper, no estimator
+# After every search the whole floor lit, then dark; the column sinks off only when an LDR saw the
+# dark floor lit (check.h's enum).
+CHECK_FRAMES = firmware.enum_value(_CHECK_H, "CHECK_FRAMES")
+CHECK_MAX_FRAMES = firmware.enum_value(_CHECK_H, "CHECK_MAX_FRAMES")
+VERIFY_MAX_ITEMS = firmware.define("firmware/scanner/verify.h", "VERIFY_MAX_ITEMS")  # LEDs LOC VERIFY tests
 US_PER_S = 1e6
 MS_PER_S = 1e3
 OK = "ok"
@@ -43,9 +55,8 @@ def worst_case_frames(strategy: str, rows: int, cols: int) -> int:
     raise ValueError(f"unknown strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
 
 
-# A LOC re-calibrates a robot that has reset at most this often (firmware/scanner/recalibrate.h
-# RECAL_MAX) before it gives up with ERR ROBOT resets.
-ROBOT_RECOVERIES_MAX = 2
+# A LOC re-calibrates a robot that has reset at most this often before it gives up with ERR ROBOT resets.
+ROBOT_RECOVERIES_MAX = firmware.define("firmware/scanner/recalibrate.h", "RECAL_MAX")
 
 
 def recovery_budget_s(board: Board, strategy: str, frame_hold_s: float, recoveries: int,
