@@ -58,6 +58,52 @@ uint8_t est_input_from_search(est_input_t *in, const search_result_t *res, est_p
 
 /* ---------------------------------------------------------------- shared */
 
+/* The vector arithmetic, out of line and through pointers: on the AVR every float operation is a
+ * library call whose operands are loaded from and stored to the stack frame, so an inlined vector
+ * expression costs ~30 bytes per component operation at each use; one copy of each keeps the
+ * estimators at about half their inlined size. The operations and their order are geometry.h's
+ * (results are bit-identical to the inline forms). */
+#define EST_OUT_OF_LINE __attribute__((noinline))
+
+static EST_OUT_OF_LINE void v_sub(geo_vec_t *r, const geo_vec_t *a, const geo_vec_t *b)
+{
+    *r = geo_sub(*a, *b);
+}
+
+static EST_OUT_OF_LINE void v_add(geo_vec_t *r, const geo_vec_t *a, const geo_vec_t *b)
+{
+    *r = geo_add(*a, *b);
+}
+
+static EST_OUT_OF_LINE void v_scale(geo_vec_t *r, const geo_vec_t *a, float k)
+{
+    *r = geo_scale(*a, k);
+}
+
+static EST_OUT_OF_LINE float v_dot(const geo_vec_t *a, const geo_vec_t *b)
+{
+    return geo_dot(*a, *b);
+}
+
+static EST_OUT_OF_LINE float v_cross(const geo_vec_t *a, const geo_vec_t *b)
+{
+    return geo_cross(*a, *b);
+}
+
+/* *r = *a rotated counter-clockwise by the angle of cosine c and sine s (r may be a). */
+static EST_OUT_OF_LINE void v_rotate(geo_vec_t *r, const geo_vec_t *a, float c, float s)
+{
+    *r = geo_rotate_cs(*a, c, s);
+}
+
+/* |a - b| */
+static EST_OUT_OF_LINE float v_dist(const geo_vec_t *a, const geo_vec_t *b)
+{
+    geo_vec_t d;
+    v_sub(&d, a, b);
+    return sqrtf(v_dot(&d, &d));
+}
+
 /* Start a result: zeroed, with the status. */
 static est_status_t result(est_result_t *out, est_status_t status)
 {
@@ -96,7 +142,22 @@ static float ring_alpha_deg(const est_ring_t *ring)
     return GEO_FULL_TURN_DEG / (float)ring->count; /* count >= 2: checked by ring_ok */
 }
 
+/* LDR k's angle on the ring in the robot frame, radians. */
+static float ring_angle_rad(const est_ring_t *ring, uint8_t k)
+{
+    return (ring->sensor0_deg + (float)k * ring_alpha_deg(ring)) * GEO_RAD_PER_DEG;
+}
+
 /* ---------------------------------------------------------------- circle through three points */
+
+/* Twice the signed area of the triangle o, a, b. */
+static float area2_about(const geo_vec_t *o, const geo_vec_t *a, const geo_vec_t *b)
+{
+    geo_vec_t u, v;
+    v_sub(&u, a, o);
+    v_sub(&v, b, o);
+    return v_cross(&u, &v);
+}
 
 est_status_t est_circle3(const est_input_t *in, est_result_t *out)
 {
@@ -113,8 +174,7 @@ est_status_t est_circle3(const est_input_t *in, est_result_t *out)
     for (uint8_t i = 0; i < n; i++)
         for (uint8_t j = (uint8_t)(i + 1); j < n; j++)
             for (uint8_t k = (uint8_t)(j + 1); k < n; k++) {
-                geo_vec_t a = in->p[idx[i]];
-                float area2 = fabsf(geo_cross(geo_sub(in->p[idx[j]], a), geo_sub(in->p[idx[k]], a)));
+                float area2 = fabsf(area2_about(&in->p[idx[i]], &in->p[idx[j]], &in->p[idx[k]]));
                 if (area2 > best) {
                     best = area2;
                     bi = i;
@@ -122,27 +182,30 @@ est_status_t est_circle3(const est_input_t *in, est_result_t *out)
                     bk = k;
                 }
             }
-    geo_vec_t p1 = in->p[idx[bi]];
+    const geo_vec_t *p1 = &in->p[idx[bi]];
     /* Relative to p1 (eqs. 2-3 with p1 at the origin: fewer cancellations in float). */
-    geo_vec_t b = geo_sub(in->p[idx[bj]], p1);
-    geo_vec_t c = geo_sub(in->p[idx[bk]], p1);
-    float bb = geo_norm2(b), cc = geo_norm2(c), bc = geo_norm2(geo_sub(c, b));
+    geo_vec_t b, c, u;
+    v_sub(&b, &in->p[idx[bj]], p1);
+    v_sub(&c, &in->p[idx[bk]], p1);
+    float bb = v_dot(&b, &b), cc = v_dot(&c, &c), bc = v_dist(&c, &b);
+    bc *= bc;
     float longest2 = bb > cc ? bb : cc;
     if (bc > longest2)
         longest2 = bc;
     /* 2 * area = height * longest side: collinear when height <= REL * longest side. Also catches
      * longest2 == 0 (all three at one place). */
-    float cross = geo_cross(b, c);
+    float cross = v_cross(&b, &c);
     if (fabsf(cross) <= EST_COLLINEAR_REL * longest2)
         return result(out, EST_COLLINEAR);
     float denom = 2.0f * cross; /* eqs. 2-3's denominator; nonzero here */
-    geo_vec_t u = geo_vec((bb * c.y - cc * b.y) / denom, (cc * b.x - bb * c.x) / denom);
-    geo_vec_t centre = geo_add(p1, u);
-    float r = geo_norm(u); /* eq. 4 */
+    u = geo_vec((bb * c.y - cc * b.y) / denom, (cc * b.x - bb * c.x) / denom);
+    geo_vec_t centre;
+    v_add(&centre, p1, &u);
+    float r = sqrtf(v_dot(&u, &u)); /* eq. 4 */
 
     float sum2 = 0.0f;
     for (uint8_t i = 0; i < n; i++) {
-        float e = geo_dist(in->p[idx[i]], centre) - r;
+        float e = v_dist(&in->p[idx[i]], &centre) - r;
         sum2 += e * e;
     }
     out->x = centre.x;
@@ -162,31 +225,40 @@ static uint8_t ring_separation(uint8_t i, uint8_t j, uint8_t count)
     return (uint8_t)(d <= count - d ? d : count - d);
 }
 
-/* The heading that LDRs i and j seen at p1, p2 imply about centre c: the circular mean of
+/* The heading that LDRs i and j seen at p[0], p[1] imply about centre c: the circular mean of
  * each one's bearing from c less its angle on the ring. */
-static float pair_heading_deg(geo_vec_t c, geo_vec_t p1, uint8_t i, geo_vec_t p2, uint8_t j,
+static EST_OUT_OF_LINE float pair_heading_deg(const geo_vec_t *c, const geo_vec_t *const p[2], const uint8_t k[2],
                               const est_ring_t *ring)
 {
-    float alpha = ring_alpha_deg(ring);
     float s = 0.0f, co = 0.0f;
-    const geo_vec_t p[2] = { p1, p2 };
-    const uint8_t k[2] = { i, j };
     for (uint8_t m = 0; m < 2; m++) {
-        geo_vec_t off = geo_sub(p[m], c);
-        float implied = atan2f(off.y, off.x) - (ring->sensor0_deg + (float)k[m] * alpha) * GEO_RAD_PER_DEG;
+        geo_vec_t off;
+        v_sub(&off, p[m], c);
+        float implied = atan2f(off.y, off.x) - ring_angle_rad(ring, k[m]);
         s += sinf(implied);
         co += cosf(implied);
     }
     return geo_wrap_deg(atan2f(s, co) * GEO_DEG_PER_RAD);
 }
 
-/* One pair: the centre by eqs. 6-9 and the corrected 14-15, disambiguated by steps 4-5. */
-static est_status_t two_points(geo_vec_t p1, uint8_t i, geo_vec_t p2, uint8_t j, const est_ring_t *ring,
+/* Candidate centre c (0: the chord midpoint + off, 1: - off). */
+static void candidate(geo_vec_t *r, const geo_vec_t *mid, const geo_vec_t *off, uint8_t c)
+{
+    if (c)
+        v_sub(r, mid, off);
+    else
+        v_add(r, mid, off);
+}
+
+/* One pair (LDRs k[0] < k[1] at p[0], p[1]): the centre by eqs. 6-9 and the corrected 14-15,
+ * disambiguated by steps 4-5. */
+static EST_OUT_OF_LINE est_status_t two_points(const geo_vec_t *const p[2], const uint8_t k[2], const est_ring_t *ring,
                                est_result_t *out)
 {
     float R = ring->radius;
-    geo_vec_t v = geo_sub(p2, p1);
-    float chord = geo_norm(v);
+    geo_vec_t v, mid, off, q;
+    v_sub(&v, p[1], p[0]);
+    float chord = sqrtf(v_dot(&v, &v));
     if (chord <= EST_TINY_REL * R)
         return EST_COINCIDENT;
     float half = 0.5f * chord; /* eq. 8: b */
@@ -194,15 +266,23 @@ static est_status_t two_points(geo_vec_t p1, uint8_t i, geo_vec_t p2, uint8_t j,
         return EST_TOO_FAR_APART;
     float h2 = R * R - half * half;
     float d = h2 > 0.0f ? sqrtf(h2) : 0.0f; /* eq. 9 (0 within the rounding allowance) */
-    geo_vec_t mid = geo_scale(geo_add(p1, p2), 0.5f);               /* eqs. 6-7 */
-    geo_vec_t normal = geo_vec(-v.y / chord, v.x / chord);           /* unit, counter-clockwise of v */
-    geo_vec_t cand[2] = { geo_add(mid, geo_scale(normal, d)), geo_sub(mid, geo_scale(normal, d)) };
+    v_add(&mid, p[0], p[1]);
+    v_scale(&mid, &mid, 0.5f);                                   /* eqs. 6-7 */
+    off = geo_vec(-v.y / chord, v.x / chord);                    /* unit, counter-clockwise of v */
+    v_scale(&off, &off, d);
 
     /* p_j = centre + Rot((j - i) alpha) (p_i - centre) for the true centre. */
-    float turn = (float)(uint8_t)(j - i) * ring_alpha_deg(ring);
+    float turn = (float)(uint8_t)(k[1] - k[0]) * ring_alpha_deg(ring) * GEO_RAD_PER_DEG;
+    float cs = cosf(turn), sn = sinf(turn);
     float miss[2];
-    for (uint8_t c = 0; c < 2; c++)
-        miss[c] = geo_dist(geo_rotate_about(p1, cand[c], turn), p2);
+    for (uint8_t c = 0; c < 2; c++) {
+        geo_vec_t centre;
+        candidate(&centre, &mid, &off, c);
+        v_sub(&q, p[0], &centre);
+        v_rotate(&q, &q, cs, sn);
+        v_add(&q, &centre, &q);
+        miss[c] = v_dist(&q, p[1]);
+    }
     out->radius = R;
     if (d > EST_TINY_REL * R && fabsf(miss[0] - miss[1]) <= EST_TIE_REL * R) {
         out->x = mid.x;
@@ -211,10 +291,11 @@ static est_status_t two_points(geo_vec_t p1, uint8_t i, geo_vec_t p2, uint8_t j,
         return EST_AMBIGUOUS;
     }
     uint8_t w = miss[0] <= miss[1] ? 0 : 1;
-    out->x = cand[w].x;
-    out->y = cand[w].y;
+    candidate(&q, &mid, &off, w);
+    out->x = q.x;
+    out->y = q.y;
     out->has_heading = true; /* the sensors' indices fix the ring's rotation too */
-    out->heading_deg = pair_heading_deg(cand[w], p1, i, p2, j, ring);
+    out->heading_deg = pair_heading_deg(&q, p, k, ring);
     out->residual = miss[w];
     return EST_OK;
 }
@@ -232,66 +313,58 @@ est_status_t est_two_points_radius(const est_input_t *in, const est_ring_t *ring
 
     /* Pairs in order of preference: separation nearest count / 4, then lowest indices. The first
      * that gives a centre (OK or AMBIGUOUS, OK preferred) wins; if none does, the most preferred
-     * pair's failure is the status. */
+     * pair's failure is the status. Pass 0 looks for the first OK pair, pass 1 (none was OK) for
+     * the first AMBIGUOUS one, computed again (deterministic) rather than kept in a second result. */
     est_status_t first_fail = EST_OK;
-    bool have_ambiguous = false;
-    est_result_t ambiguous;
-    uint8_t amb_used = 0;
-    result_clear(&ambiguous);
-    for (uint8_t rank = 0; rank <= ring->count; rank++) {
-        /* rank = |4 * separation - count|, 0 .. count */
-        for (uint8_t a = 0; a < n; a++)
-            for (uint8_t b = (uint8_t)(a + 1); b < n; b++) {
-                uint8_t sep4 = (uint8_t)(4u * ring_separation(idx[a], idx[b], ring->count));
-                uint8_t key = (uint8_t)(sep4 >= ring->count ? sep4 - ring->count : ring->count - sep4);
-                if (key != rank)
-                    continue;
-                est_result_t r;
-                result_clear(&r);
-                est_status_t st = two_points(in->p[idx[a]], idx[a], in->p[idx[b]], idx[b], ring, &r);
-                uint8_t used = (uint8_t)((1u << idx[a]) | (1u << idx[b]));
-                if (st == EST_OK) {
-                    *out = r;
-                    out->used = used;
-                    return result(out, EST_OK);
+    for (uint8_t pass = 0; pass < 2; pass++) {
+        est_status_t want = pass ? EST_AMBIGUOUS : EST_OK;
+        for (uint8_t rank = 0; rank <= ring->count; rank++) {
+            /* rank = |4 * separation - count|, 0 .. count */
+            for (uint8_t a = 0; a < n; a++)
+                for (uint8_t b = (uint8_t)(a + 1); b < n; b++) {
+                    uint8_t sep4 = (uint8_t)(4u * ring_separation(idx[a], idx[b], ring->count));
+                    uint8_t key = (uint8_t)(sep4 >= ring->count ? sep4 - ring->count : ring->count - sep4);
+                    if (key != rank)
+                        continue;
+                    const geo_vec_t *const p[2] = { &in->p[idx[a]], &in->p[idx[b]] };
+                    const uint8_t k[2] = { idx[a], idx[b] };
+                    result_clear(out);
+                    est_status_t st = two_points(p, k, ring, out);
+                    if (st == want) {
+                        out->used = (uint8_t)((1u << k[0]) | (1u << k[1]));
+                        return result(out, st);
+                    }
+                    if (st != EST_OK && st != EST_AMBIGUOUS && first_fail == EST_OK)
+                        first_fail = st;
                 }
-                if (st == EST_AMBIGUOUS && !have_ambiguous) {
-                    have_ambiguous = true;
-                    ambiguous = r;
-                    amb_used = used;
-                } else if (st != EST_AMBIGUOUS && first_fail == EST_OK) {
-                    first_fail = st;
-                }
-            }
+        }
     }
-    if (have_ambiguous) {
-        *out = ambiguous;
-        out->used = amb_used;
-        return result(out, EST_AMBIGUOUS);
-    }
+    result_clear(out);
     return result(out, first_fail);
 }
 
 /* ---------------------------------------------------------------- rigid fit of the ring */
 
-/* LDR k of the ring in the robot frame (alpha: the angle between neighbours, degrees). */
-static geo_vec_t ring_point(const est_ring_t *ring, uint8_t k, float alpha)
+/* LDR k of the ring in the robot frame. */
+static void ring_point(const est_ring_t *ring, uint8_t k, geo_vec_t *q)
 {
-    float rad = (ring->sensor0_deg + (float)k * alpha) * GEO_RAD_PER_DEG;
-    return geo_vec(ring->radius * cosf(rad), ring->radius * sinf(rad));
+    float rad = ring_angle_rad(ring, k);
+    *q = geo_vec(ring->radius * cosf(rad), ring->radius * sinf(rad));
 }
 
 geo_vec_t est_sensor_position(const est_ring_t *ring, const est_result_t *fix, uint8_t k)
 {
-    geo_vec_t q = ring_point(ring, k, ring_alpha_deg(ring));
+    geo_vec_t q, at = geo_vec(fix->x, fix->y);
+    ring_point(ring, k, &q);
     float rad = fix->heading_deg * GEO_RAD_PER_DEG;
-    return geo_add(geo_vec(fix->x, fix->y), geo_rotate_cs(q, cosf(rad), sinf(rad)));
+    v_rotate(&q, &q, cosf(rad), sinf(rad));
+    v_add(&q, &at, &q);
+    return q;
 }
 
 est_status_t est_rigid_fit(const est_input_t *in, const est_ring_t *ring, est_result_t *out)
 {
     uint8_t idx[EST_MAX_SENSORS], n;
-    geo_vec_t q[EST_MAX_SENSORS]; /* the ring's LDRs in the robot frame */
     result_clear(out);
     if (!ring_ok(ring))
         return result(out, EST_BAD_RING);
@@ -300,25 +373,28 @@ est_status_t est_rigid_fit(const est_input_t *in, const est_ring_t *ring, est_re
     if (n < 2)
         return result(out, EST_TOO_FEW_SENSORS);
 
-    float alpha = ring_alpha_deg(ring);
-    geo_vec_t qbar = geo_vec(0.0f, 0.0f), pbar = geo_vec(0.0f, 0.0f);
+    /* The ring's LDRs in the robot frame (q) are computed again in each pass: cheaper in flash
+     * than an array of them in the frame. */
+    geo_vec_t q, qbar = geo_vec(0.0f, 0.0f), pbar = geo_vec(0.0f, 0.0f), pc;
     for (uint8_t i = 0; i < n; i++) {
-        q[i] = ring_point(ring, idx[i], alpha);
-        qbar = geo_add(qbar, q[i]);
-        pbar = geo_add(pbar, in->p[idx[i]]);
+        ring_point(ring, idx[i], &q);
+        v_add(&qbar, &qbar, &q);
+        v_add(&pbar, &pbar, &in->p[idx[i]]);
     }
     float inv_n = 1.0f / (float)n;
-    qbar = geo_scale(qbar, inv_n);
-    pbar = geo_scale(pbar, inv_n);
+    v_scale(&qbar, &qbar, inv_n);
+    v_scale(&pbar, &pbar, inv_n);
 
     /* Cross-covariance of the centred sets: S = sum conj(q') p' as (dot, cross). */
     float s_dot = 0.0f, s_cross = 0.0f, qq = 0.0f, pp = 0.0f;
     for (uint8_t i = 0; i < n; i++) {
-        geo_vec_t qc = geo_sub(q[i], qbar), pc = geo_sub(in->p[idx[i]], pbar);
-        s_dot += geo_dot(qc, pc);
-        s_cross += geo_cross(qc, pc);
-        qq += geo_norm2(qc);
-        pp += geo_norm2(pc);
+        ring_point(ring, idx[i], &q);
+        v_sub(&q, &q, &qbar);
+        v_sub(&pc, &in->p[idx[i]], &pbar);
+        s_dot += v_dot(&q, &pc);
+        s_cross += v_cross(&q, &pc);
+        qq += v_dot(&q, &q);
+        pp += v_dot(&pc, &pc);
     }
     float scale2 = ring->radius * ring->radius;
     if (pp <= EST_TINY_REL * EST_TINY_REL * scale2 * (float)n)
@@ -328,11 +404,19 @@ est_status_t est_rigid_fit(const est_input_t *in, const est_ring_t *ring, est_re
     if (s_norm <= EST_TINY_REL * sqrtf(qq * pp))
         return result(out, EST_DEGENERATE);
     float cs = s_dot / s_norm, sn = s_cross / s_norm; /* the rotation, without trigonometry */
-    geo_vec_t t = geo_sub(pbar, geo_rotate_cs(qbar, cs, sn));
+    geo_vec_t t;
+    v_rotate(&t, &qbar, cs, sn);
+    v_sub(&t, &pbar, &t);
 
     float sum2 = 0.0f;
-    for (uint8_t i = 0; i < n; i++)
-        sum2 += geo_norm2(geo_sub(geo_add(geo_rotate_cs(q[i], cs, sn), t), in->p[idx[i]]));
+    for (uint8_t i = 0; i < n; i++) {
+        ring_point(ring, idx[i], &q);
+        v_rotate(&q, &q, cs, sn);
+        v_add(&q, &q, &t);
+        v_sub(&q, &q, &in->p[idx[i]]);
+        sum2 += v_dot(&q, &q);
+        out->used |= (uint8_t)(1u << idx[i]);
+    }
 
     out->x = t.x;
     out->y = t.y;
@@ -340,8 +424,6 @@ est_status_t est_rigid_fit(const est_input_t *in, const est_ring_t *ring, est_re
     out->heading_deg = geo_wrap_deg(atan2f(s_cross, s_dot) * GEO_DEG_PER_RAD);
     out->radius = ring->radius;
     out->residual = sqrtf(sum2 * inv_n);
-    for (uint8_t i = 0; i < n; i++)
-        out->used |= (uint8_t)(1u << idx[i]);
     return result(out, EST_OK);
 }
 
