@@ -112,7 +112,11 @@ HEXES := $(SCANNER_ELF:.elf=.hex) $(ROBOT_ELF:.elf=.hex)
 # -mcall-prologues: register saves through shared prologue/epilogue routines instead of inline
 # push/pop sequences (~1.5 KB less flash on the scanner's float-heavy estimators; interrupt
 # handlers keep their own inline saves, so the refresh ISR's timing does not change).
-CFLAGS_COMMON := -std=c11 -Wall -Wextra -Werror -Os -mcall-prologues -mrelax -gdwarf-2 -ffunction-sections -fdata-sections \
+# -fshort-enums: an enum takes the smallest integer that holds its values (one byte for all of ours),
+# so enum arguments, returns and fields move as bytes (-260 B on the scanner); every object of an
+# image is built with it. -mstrict-X: X addresses only through the indirect modes the AVR has for
+# it, not through emulated displacements (-70 B). Measurements: docs/flash-budget.md.
+CFLAGS_COMMON := -std=c11 -Wall -Wextra -Werror -Os -mcall-prologues -mrelax -fshort-enums -mstrict-X -gdwarf-2 -ffunction-sections -fdata-sections \
                  -Icommon -I$(GEN_DIR) -idirafter $(SIMAVR_INC) -include board.h -MMD -MP \
                  $(EXTRA_CFLAGS)
 LDFLAGS_COMMON := -mrelax -Wl,--gc-sections -Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000

@@ -238,7 +238,7 @@ static EST_OUT_OF_LINE float pair_heading_deg(const geo_vec_t *c, const geo_vec_
         s += sinf(implied);
         co += cosf(implied);
     }
-    return geo_wrap_deg(atan2f(s, co) * GEO_DEG_PER_RAD);
+    return geo_heading_deg(s, co);
 }
 
 /* Candidate centre c (0: the chord midpoint + off, 1: - off). */
@@ -421,7 +421,7 @@ est_status_t est_rigid_fit(const est_input_t *in, const est_ring_t *ring, est_re
     out->x = t.x;
     out->y = t.y;
     out->has_heading = true;
-    out->heading_deg = geo_wrap_deg(atan2f(s_cross, s_dot) * GEO_DEG_PER_RAD);
+    out->heading_deg = geo_heading_deg(s_cross, s_dot);
     out->radius = ring->radius;
     out->residual = sqrtf(sum2 * inv_n);
     return result(out, EST_OK);

@@ -68,23 +68,16 @@ static inline float geo_dot(geo_vec_t a, geo_vec_t b) { return a.x * b.x + a.y *
 /* z of a x b: > 0 when b is counter-clockwise of a. */
 static inline float geo_cross(geo_vec_t a, geo_vec_t b) { return a.x * b.y - a.y * b.x; }
 static inline float geo_norm2(geo_vec_t a) { return geo_dot(a, a); }
-static inline float geo_norm(geo_vec_t a) { return sqrtf(geo_norm2(a)); }
-static inline float geo_dist(geo_vec_t a, geo_vec_t b) { return geo_norm(geo_sub(a, b)); }
 /* a rotated counter-clockwise by the angle whose cosine and sine are c, s. */
 static inline geo_vec_t geo_rotate_cs(geo_vec_t a, float c, float s)
 {
     return geo_vec(c * a.x - s * a.y, s * a.x + c * a.y);
 }
-/* p rotated counter-clockwise by deg degrees about centre. */
-static inline geo_vec_t geo_rotate_about(geo_vec_t p, geo_vec_t centre, float deg)
+/* The direction of (x, y) in degrees, in [0, 360). atan2f gives [-pi, pi], so one turn added to a
+ * negative angle is the whole wrap (no fmodf: 170 bytes of flash on the AVR). */
+static inline float geo_heading_deg(float y, float x)
 {
-    float rad = deg * GEO_RAD_PER_DEG;
-    return geo_add(centre, geo_rotate_cs(geo_sub(p, centre), cosf(rad), sinf(rad)));
-}
-/* An angle in degrees brought to [0, 360). */
-static inline float geo_wrap_deg(float deg)
-{
-    deg = fmodf(deg, GEO_FULL_TURN_DEG);
+    float deg = atan2f(y, x) * GEO_DEG_PER_RAD;
     if (deg < 0.0f)
         deg += GEO_FULL_TURN_DEG;
     if (deg >= GEO_FULL_TURN_DEG) /* -tiny + 360 rounds to 360 */
