@@ -119,6 +119,12 @@ HEXES := $(SCANNER_ELF:.elf=.hex) $(ROBOT_ELF:.elf=.hex)
 CFLAGS_COMMON := -std=c11 -Wall -Wextra -Werror -Os -mcall-prologues -mrelax -fshort-enums -mstrict-X -gdwarf-2 -ffunction-sections -fdata-sections \
                  -Icommon -I$(GEN_DIR) -idirafter $(SIMAVR_INC) -include board.h -MMD -MP \
                  $(EXTRA_CFLAGS)
+# Two scanner modules come out smaller when gcc does not inline their static helpers (LOC's reply and
+# scan steps, VERIFY's planning): at -Os it inlines every function called once, and on the AVR the
+# merged frame outgrows the Y+63 displacement (each access then costs an adiw/sbiw pair). Measured
+# per object: locate.o -222 B, estimate.o -54 B, verify.o -34 B; every other module grows, so only these two.
+OUTLINE_OBJS := scanner/locate.o scanner/verify.o scanner/estimate.o
+$(foreach o,$(OUTLINE_OBJS),%/$(o)): OBJ_CFLAGS := -fno-inline-functions-called-once -fno-inline-small-functions
 LDFLAGS_COMMON := -mrelax -Wl,--gc-sections -Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000
 # .mmcu must stay out of the flash image. The link also gets the text region's length: the flash below
 # the board's bootloader (board.mk <ROLE>_PROGRAM_BYTES), so an image that would overwrite it fails to link.
@@ -189,7 +195,7 @@ endif
 $(OBJ_DIR)/scanner/%.o: %.c $(GEN_DIR)/board_scanner.h $(FLAGS_STAMP) | verify-board
 	$(call say,CC,$< [scanner])
 	@mkdir -p $(@D)
-	$(Q)$(CC) -mmcu=$(SCANNER_MCU) -DLEDLOC_ROLE_SCANNER=1 $(CFLAGS_COMMON) -c $< -o $@
+	$(Q)$(CC) -mmcu=$(SCANNER_MCU) -DLEDLOC_ROLE_SCANNER=1 $(CFLAGS_COMMON) $(OBJ_CFLAGS) -c $< -o $@
 
 $(OBJ_DIR)/robot/%.o: %.c $(GEN_DIR)/board_robot.h $(FLAGS_STAMP) | verify-board
 	$(call say,CC,$< [robot])
@@ -233,7 +239,7 @@ $(OBJ_DIR)/$(2)-mutant-$(1)/%.o: %.c $(GEN_DIR)/board_$(2).h $(FLAGS_STAMP) | ve
 	$$(call say,CC,$$< [$(2) mutant $(1)])
 	@mkdir -p $$(@D)
 	$$(Q)$$(CC) -mmcu=$$($(3)_MCU) -DLEDLOC_ROLE_$(3)=1 -D$(MUTATION_MACRO_$(1))=1 \
-	    $$(CFLAGS_COMMON) -c $$< -o $$@
+	    $$(CFLAGS_COMMON) $$(OBJ_CFLAGS) -c $$< -o $$@
 
 $(call mutant_elf,$(1)): $(call mutant_objs,$(1)) $($(3)_COMMON_LIB)
 	$$(call link,$(3))
