@@ -202,6 +202,11 @@ class Controller:
     f_cpu_hz: int = spec(positive)
     vcc_mv: int = spec(positive)
     bootloader_bytes: int = spec(non_negative)
+    flash_headroom_bytes: int = spec(non_negative)
+    """Flash the image must leave free below the bootloader (room for the next feature); the build and
+    `ledloc check-board` fail an image that does not."""
+    ram_headroom_bytes: int = spec(non_negative)
+    """RAM the image's static data (.data + .bss + .noinit) must leave free for the stack."""
     pins: PinMap = spec()
 
     @property
@@ -212,6 +217,16 @@ class Controller:
     def program_bytes(self) -> int:
         """The flash the firmware may use: all of it but the bootloader's boot section."""
         return self.mcu_spec.flash_bytes - self.bootloader_bytes
+
+    @property
+    def flash_limit_bytes(self) -> int:
+        """The largest image (.text + .data) that keeps the flash headroom."""
+        return self.program_bytes - self.flash_headroom_bytes
+
+    @property
+    def ram_limit_bytes(self) -> int:
+        """The most static RAM (.data + .bss + .noinit) that keeps the RAM headroom."""
+        return self.mcu_spec.sram_bytes - self.ram_headroom_bytes
 
 
 @dataclass(frozen=True)
@@ -594,6 +609,17 @@ def _bootloader_fits_a_boot_section(board: Board) -> Problems:
                    f"{', '.join(map(str, sizes))})")
 
 
+def _headroom_inside_the_mcu(board: Board) -> Problems:
+    for c in board.controllers:
+        if c.flash_headroom_bytes >= c.program_bytes:
+            yield (f"{c.role}.flash_headroom_bytes",
+                   f"{c.flash_headroom_bytes} leaves no flash for the firmware ({c.program_bytes} B below the "
+                   f"bootloader on {c.mcu})")
+        if c.ram_headroom_bytes >= c.mcu_spec.sram_bytes:
+            yield (f"{c.role}.ram_headroom_bytes",
+                   f"{c.ram_headroom_bytes} leaves no RAM for the firmware ({c.mcu_spec.sram_bytes} B on {c.mcu})")
+
+
 def _supply_in_range(board: Board) -> Problems:
     for c in board.controllers:
         mcu = c.mcu_spec
@@ -765,6 +791,7 @@ def _addresses_fit_width(board: Board) -> Problems:
 _RULES: tuple[Callable[[Board], Problems], ...] = (
     _package_is_known,
     _bootloader_fits_a_boot_section,
+    _headroom_inside_the_mcu,
     _supply_in_range,
     _f_cpu_within_speed_grade,
     _pins_fit_the_mcu,

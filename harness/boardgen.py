@@ -123,6 +123,10 @@ def _make_body(board: Board) -> str:
     # What the firmware may fill: the flash below the bootloader (the linker refuses more).
     lines += [f"{c.role.upper()}_PROGRAM_BYTES := {c.program_bytes}" for c in board.controllers]
     lines += [f"{c.role.upper()}_SRAM_BYTES := {c.mcu_spec.sram_bytes}" for c in board.controllers]
+    # The headroom each image must keep ([role] flash_headroom_bytes, ram_headroom_bytes): the largest
+    # image and static RAM the build accepts.
+    lines += [f"{c.role.upper()}_FLASH_LIMIT_BYTES := {c.flash_limit_bytes}" for c in board.controllers]
+    lines += [f"{c.role.upper()}_RAM_LIMIT_BYTES := {c.ram_limit_bytes}" for c in board.controllers]
     return "\n".join(lines) + "\n"
 
 
