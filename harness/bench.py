@@ -103,6 +103,7 @@ class Bench:
         if quantum_ns is not None:
             self.set_quantum_ns(quantum_ns)
         self.boards: dict[str, int] = {}
+        self._images: dict[str, BoardImage] = {}
         self.uart_baud = uart_baud or DEFAULT_UART_BAUD
         for image in images:
             self._add(image)
@@ -131,6 +132,7 @@ class Bench:
     # -- lifecycle -------------------------------------------------------------------------------
     def close(self) -> None:
         if self._handle:
+            self._record_stack_peaks()
             self._lib.lle_bench_free(self._handle)
             self._handle = None
 
@@ -177,6 +179,22 @@ class Bench:
             enc(image.revision), enc(image.role), image.vcc_mv, image.avcc_mv, image.aref_mv,
         ))
         self.boards[image.name] = index
+        self._images[image.name] = image
+
+    def _record_stack_peaks(self) -> None:
+        """Every board's stack high-water mark into the session's record (ledloc.stackpeak)."""
+        from . import stackpeak
+        from .mcu import load_mcu
+
+        for name, image in self._images.items():
+            stackpeak.record(stackpeak.measure(lambda end, name=name: self.stack_peak(name, end),
+                                               image.revision or "?", image.role or name, image.elf,
+                                               load_mcu(image.mcu).sram_bytes))
+
+    def stack_peak(self, board: str, static_end: int) -> int:
+        """The most stack the board has used since it was loaded, bytes: the lowest SRAM address at or
+        above static_end (where its static data ends) that no longer holds the emulator's paint."""
+        return self._check(self._lib.lle_board_stack_peak(self._h, self.index(board), static_end))
 
     def index(self, board: str) -> int:
         try:

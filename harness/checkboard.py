@@ -3,8 +3,9 @@
 Static (from the file and the chips' datasheets): the loader's rules (pin conflicts, pin capabilities
 such as ADC6/7 analog-only and the fixed SPI/UART pins); drive limits (each 74HC574 output and
 package, each column sink); the frame hold the LDR constants need against the scan budget.
-Emulated (the revision's own firmware, built from its file and run): the images fit the MCU's flash
-and RAM; the refresh ISR's measured cost against the phase period at the board's refresh rate.
+Emulated (the revision's own firmware, built from its file and run): each image keeps the board's
+headroom (flash below the bootloader less flash_headroom_bytes; RAM less ram_headroom_bytes); the
+refresh ISR's measured cost against the phase period at the board's refresh rate.
 
 Each check gives a Finding; the report lists them all and a violation makes the exit status 1.
 """
@@ -78,11 +79,16 @@ def memory_findings(board: Board, images: dict[str, Path]) -> list[Finding]:
         sizes = section_sizes(images[controller.role])
         flash = sum(sizes.get(s, 0) for s in FLASH_SECTIONS)
         ram = sum(sizes.get(s, 0) for s in RAM_SECTIONS)
-        spec = controller.mcu_spec
-        findings.append(Finding(f"{controller.role} flash", flash <= spec.flash_bytes,
-                                f"{flash} of {spec.flash_bytes} B ({controller.mcu})"))
-        findings.append(Finding(f"{controller.role} RAM (static)", ram <= spec.sram_bytes,
-                                f"{ram} of {spec.sram_bytes} B ({controller.mcu}), the stack not counted"))
+        image = images[controller.role].name
+        findings.append(Finding(
+            f"{controller.role} flash", flash <= controller.flash_limit_bytes,
+            f"{image}: {flash} B, limit {controller.flash_limit_bytes} B ({controller.program_bytes} B below the "
+            f"{controller.bootloader_bytes} B bootloader less flash_headroom_bytes {controller.flash_headroom_bytes}); "
+            f"{controller.program_bytes - flash} B free"))
+        findings.append(Finding(
+            f"{controller.role} RAM (static)", ram <= controller.ram_limit_bytes,
+            f"{image}: {ram} B, limit {controller.ram_limit_bytes} B ({controller.mcu_spec.sram_bytes} B less "
+            f"ram_headroom_bytes {controller.ram_headroom_bytes}), the stack not counted"))
     return findings
 
 
@@ -123,7 +129,8 @@ def check(path: str | Path) -> list[Finding]:
 
 def build_reason(message: str) -> str:
     """The line of a failed build that says why: a static assertion, a linker overflow, an #error."""
-    for pattern in (r"static assertion failed: \"?([^\"\n]+)", r"(region `\S+' overflowed by \d+ bytes)",
+    for pattern in (r"size-report: (.+)", r"static assertion failed: \"?([^\"\n]+)",
+                    r"(region `\S+' overflowed by \d+ bytes)",
                     r"#error \"?([^\"\n]+)", r"error: (.+)"):
         found = re.search(pattern, message)
         if found:

@@ -71,6 +71,7 @@ _SIGNATURES: dict[str, tuple[object, list[object]]] = {
     "lle_board_pin": (c_int, [c_void_p, c_int, c_char, c_int]),
     "lle_board_reset": (c_int, [c_void_p, c_int, c_int, c_uint64]),
     "lle_board_resets": (c_int64, [c_void_p, c_int]),
+    "lle_board_stack_peak": (c_int64, [c_void_p, c_int, c_uint32]),
     "lle_uart_set_baud": (c_int, [c_void_p, c_int, c_uint32]),
     "lle_uart_write": (c_int, [c_void_p, c_int, c_char_p, c_size_t]),
     "lle_uart_read": (c_size_t, [c_void_p, c_int, c_char_p, c_size_t]),

@@ -29,7 +29,9 @@ from .bench import Bench
 from .board import Board, load_board
 from .build import build_emulator, build_firmware
 from .client import ScannerClient
+from . import stackpeak
 from .examples import BASE_MAX_EXAMPLES, DEV_EXAMPLES_FACTOR
+from .paths import BUILD_DIR
 from .rig import emulated_bench
 from .serial_port import EmulatedSerial, PortUnavailable, open_real_port
 
@@ -167,3 +169,45 @@ def scanner(scanner_port: object, board: Board) -> ScannerClient:
     client = ScannerClient(scanner_port, reply_timeout=board.timing.host_reply_budget_ms / 1000)  # type: ignore[arg-type]
     client.wait_ready()
     return client
+
+
+# ------------------------------------------------------------------ the stack's high-water mark
+
+STACK_PEAK_DIR = BUILD_DIR / "stack-peak"  # one file per process of the session (xdist workers)
+
+
+def _is_controller(config: pytest.Config) -> bool:
+    return not hasattr(config, "workerinput")
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    if _is_controller(session.config):
+        for old in STACK_PEAK_DIR.glob("*.json"):
+            old.unlink()
+
+
+@pytest.fixture(autouse=True)
+def _stack_keeps_its_free_ram() -> Iterator[None]:
+    """Fails the test whose benches' stacks left less free RAM than ledloc.stackpeak's rule (checked
+    when the test's benches have closed: this fixture is set up first, so torn down last)."""
+    stackpeak.take_recent()
+    yield
+    bad = [p for p in stackpeak.take_recent() if not p.ok]
+    if bad:
+        pytest.fail(str(stackpeak.StackError("; ".join(p.describe() for p in bad))), pytrace=False)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    stackpeak.write(STACK_PEAK_DIR)
+
+
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter, config: pytest.Config) -> None:
+    if not _is_controller(config):
+        return
+    peaks = stackpeak.merge(STACK_PEAK_DIR)
+    if peaks:
+        terminalreporter.section("stack high-water mark (worst over the session, emulated)")
+        for p in peaks:
+            terminalreporter.line(("ok    " if p.ok else "FAIL  ") + p.describe())
+

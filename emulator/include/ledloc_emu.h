@@ -97,6 +97,10 @@ enum lle_reset_cause {
 int lle_board_reset(lle_bench_t *bench, int board, int cause, uint64_t hold_ns);
 /* MCU resets of the board since load (requested ones and the watchdog's), or a negative error. */
 int64_t lle_board_resets(const lle_bench_t *bench, int board);
+/* The most stack the board's firmware has used since load, in bytes: the SRAM is painted at load and
+ * the stack's deepest write is the lowest unpainted address at or above static_end (the end of .data,
+ * .bss and .noinit: the ELF's __heap_start; the firmware uses no heap). A negative error. */
+int64_t lle_board_stack_peak(const lle_bench_t *bench, int board, uint32_t static_end);
 
 /* --- UART0 of a board, bridged to the host -------------------------------------------------- */
 /* The host line's baud rate (the default is 115200): host bytes arrive one character time apart. */

@@ -51,6 +51,33 @@ static int check_mmcu(lle_bench_t *bench, const char *name, const char *elf_path
 	return rc;
 }
 
+/* The SRAM painted at power-up: the C runtime then writes .data and .bss, and the stack overwrites
+ * the paint as it grows down from RAMEND, so the lowest address still painted above the static data
+ * is how deep the stack has ever reached (lle_board_stack_peak). simavr's avr_reset clears only the
+ * I/O registers, so the paint, like the stack's mark, outlives the board's later resets. Real SRAM
+ * powers up with arbitrary contents (ATmega328P §8.3), so the firmware may not tell the difference. */
+#define LLE_STACK_PAINT 0xAAu
+
+static void paint_sram(avr_t *avr)
+{
+	memset(avr->data + avr->ioend + 1, LLE_STACK_PAINT, avr->ramend - avr->ioend);
+}
+
+int64_t lle_board_stack_peak(const lle_bench_t *bench, int index, uint32_t static_end)
+{
+	lle_board_t *board = lle_board_get(bench, index);
+	if (!board)
+		return lle_fail((lle_bench_t *)bench, LLE_ERR_ARG, "no board %d", index);
+	avr_t *avr = board->avr;
+	if (static_end <= avr->ioend || static_end > avr->ramend + 1u)
+		return lle_fail((lle_bench_t *)bench, LLE_ERR_ARG, "board '%s': static data end 0x%x outside SRAM",
+		                board->name, static_end);
+	uint32_t a = static_end;
+	while (a <= avr->ramend && avr->data[a] == LLE_STACK_PAINT)
+		a++;
+	return (int64_t)(avr->ramend + 1u - a);
+}
+
 int lle_board_load(lle_bench_t *bench, lle_board_t *board, const char *name, const char *elf_path,
                    const char *expect_mcu, uint32_t expect_f_cpu, const char *expect_revision,
                    const char *expect_role, uint32_t vcc_mv, uint32_t avcc_mv, uint32_t aref_mv)
@@ -76,6 +103,7 @@ int lle_board_load(lle_bench_t *bench, lle_board_t *board, const char *name, con
 		board->avr = avr;
 		lle_board_register(avr, board);
 		avr_load_firmware(avr, &buf->fw);
+		paint_sram(avr);
 	}
 	lle_stdout_unmute(saved);
 	free(buf);

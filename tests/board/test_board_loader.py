@@ -157,6 +157,19 @@ MALFORMED = [
         id="bootloader-size",
     ),
     pytest.param(
+        set_key("scanner", "flash_headroom_bytes", "-1"), "scanner.flash_headroom_bytes", "must be >= 0, got -1",
+        id="flash-headroom-negative",
+    ),
+    pytest.param(
+        set_key("scanner", "flash_headroom_bytes", "32256"), "scanner.flash_headroom_bytes",
+        "32256 leaves no flash for the firmware (32256 B below the bootloader on atmega328p)",
+        id="flash-headroom-all",
+    ),
+    pytest.param(
+        set_key("robot", "ram_headroom_bytes", "2048"), "robot.ram_headroom_bytes",
+        "2048 leaves no RAM for the firmware (2048 B on atmega328p)", id="ram-headroom-all",
+    ),
+    pytest.param(
         set_key("robot", "package", '"qfn28"'), "robot.package", "unknown package 'qfn28'", id="package"
     ),
     pytest.param(

@@ -53,6 +53,31 @@ BROKEN = {
 }
 
 
+HEADROOM = {
+    # 24 KB kept free below optiboot leaves 7,680 B for the scanner image: it does not keep it
+    "flash": (("flash_headroom_bytes = 3584", "flash_headroom_bytes = 24576"),
+              r"scanner\.elf: \d+ B of flash is over its limit of 7680 B"),
+    # 1,900 B of RAM kept for the stack leaves 148 B for the scanner's static data
+    "ram": (("ram_headroom_bytes = 768", "ram_headroom_bytes = 1900"),
+            r"scanner\.elf: \d+ B of static RAM is over its limit of 148 B"),
+}
+
+
+@pytest.mark.parametrize(("change", "reason"), HEADROOM.values(), ids=HEADROOM.keys())
+def test_an_image_that_does_not_keep_the_headroom_is_refused_by_name(tmp_path: Path, change: tuple[str, str],
+                                                                     reason: str) -> None:
+    """The board file's headroom, not the MCU's capacity, is the limit; the one line names the image,
+    its size and the limit."""
+    old, new = change
+    assert old in REV_A, f"the reference file no longer has {old!r}"
+    broken = tmp_path / "rev-a.toml"
+    broken.write_text(REV_A.replace(old, new, 1))
+    done = check_board(broken)
+    assert done.returncode == 1, done.stdout + done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and re.search(reason, lines[0]), done.stderr
+
+
 @pytest.mark.parametrize(("change", "reason"), BROKEN.values(), ids=BROKEN.keys())
 def test_a_broken_revision_is_refused_with_its_reason(tmp_path: Path, change: tuple[str, str],
                                                       reason: str) -> None:
