@@ -613,11 +613,12 @@ def _headroom_inside_the_mcu(board: Board) -> Problems:
     for c in board.controllers:
         if c.flash_headroom_bytes >= c.program_bytes:
             yield (f"{c.role}.flash_headroom_bytes",
-                   f"{c.flash_headroom_bytes} leaves no flash for the firmware ({c.program_bytes} B below the "
-                   f"bootloader on {c.mcu})")
+                   f"{c.flash_headroom_bytes} leaves no flash for the firmware ({c.program_bytes} B below "
+                   f"the bootloader on {c.mcu})")
         if c.ram_headroom_bytes >= c.mcu_spec.sram_bytes:
             yield (f"{c.role}.ram_headroom_bytes",
-                   f"{c.ram_headroom_bytes} leaves no RAM for the firmware ({c.mcu_spec.sram_bytes} B on {c.mcu})")
+                   f"{c.ram_headroom_bytes} leaves no RAM for the firmware "
+                   f"({c.mcu_spec.sram_bytes} B on {c.mcu})")
 
 
 def _supply_in_range(board: Board) -> Problems:

@@ -79,16 +79,16 @@ def memory_findings(board: Board, images: dict[str, Path]) -> list[Finding]:
         sizes = section_sizes(images[controller.role])
         flash = sum(sizes.get(s, 0) for s in FLASH_SECTIONS)
         ram = sum(sizes.get(s, 0) for s in RAM_SECTIONS)
-        image = images[controller.role].name
+        image, c = images[controller.role].name, controller
         findings.append(Finding(
-            f"{controller.role} flash", flash <= controller.flash_limit_bytes,
-            f"{image}: {flash} B, limit {controller.flash_limit_bytes} B ({controller.program_bytes} B below the "
-            f"{controller.bootloader_bytes} B bootloader less flash_headroom_bytes {controller.flash_headroom_bytes}); "
-            f"{controller.program_bytes - flash} B free"))
+            f"{c.role} flash", flash <= c.flash_limit_bytes,
+            f"{image}: {flash} B, limit {c.flash_limit_bytes} B ({c.program_bytes} B below the "
+            f"{c.bootloader_bytes} B bootloader less flash_headroom_bytes {c.flash_headroom_bytes}); "
+            f"{c.program_bytes - flash} B free"))
         findings.append(Finding(
-            f"{controller.role} RAM (static)", ram <= controller.ram_limit_bytes,
-            f"{image}: {ram} B, limit {controller.ram_limit_bytes} B ({controller.mcu_spec.sram_bytes} B less "
-            f"ram_headroom_bytes {controller.ram_headroom_bytes}), the stack not counted"))
+            f"{c.role} RAM (static)", ram <= c.ram_limit_bytes,
+            f"{image}: {ram} B, limit {c.ram_limit_bytes} B ({c.mcu_spec.sram_bytes} B less "
+            f"ram_headroom_bytes {c.ram_headroom_bytes}), the stack not counted"))
     return findings
 
 

@@ -25,11 +25,11 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
+from . import stackpeak
 from .bench import Bench
 from .board import Board, load_board
 from .build import build_emulator, build_firmware
 from .client import ScannerClient
-from . import stackpeak
 from .examples import BASE_MAX_EXAMPLES, DEV_EXAMPLES_FACTOR
 from .paths import BUILD_DIR
 from .rig import emulated_bench

@@ -157,8 +157,8 @@ MALFORMED = [
         id="bootloader-size",
     ),
     pytest.param(
-        set_key("scanner", "flash_headroom_bytes", "-1"), "scanner.flash_headroom_bytes", "must be >= 0, got -1",
-        id="flash-headroom-negative",
+        set_key("scanner", "flash_headroom_bytes", "-1"), "scanner.flash_headroom_bytes",
+        "must be >= 0, got -1", id="flash-headroom-negative",
     ),
     pytest.param(
         set_key("scanner", "flash_headroom_bytes", "32256"), "scanner.flash_headroom_bytes",

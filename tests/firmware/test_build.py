@@ -29,8 +29,8 @@ pytestmark = pytest.mark.emulator_only
 ROLES = ("scanner", "robot")
 FLASH_SECTIONS = (".text", ".data")
 RAM_SECTIONS = (".data", ".bss", ".noinit")
-SIZE_ROW = re.compile(r"(?P<label>\S+)\s+(?P<mcu>\S+)\s+(?P<flash>\d+)\s+(?P<flash_pct>[\d.]+)%\s+(?P<flash_limit>\d+)"
-                      r"\s+(?P<ram>\d+)\s+(?P<ram_pct>[\d.]+)%\s+(?P<ram_limit>\d+)")
+SIZE_ROW = re.compile(r"(?P<label>\S+)\s+(?P<mcu>\S+)\s+(?P<flash>\d+)\s+(?P<flash_pct>[\d.]+)%"
+                      r"\s+(?P<flash_limit>\d+)\s+(?P<ram>\d+)\s+(?P<ram_pct>[\d.]+)%\s+(?P<ram_limit>\d+)")
 PCT_PRINT_RESOLUTION = 0.05  # percentages are printed with one decimal
 HEX_DATA, HEX_EOF, HEX_EXT_SEGMENT, HEX_EXT_LINEAR = 0x00, 0x01, 0x02, 0x04
 TEST_IMAGES = sorted(p.stem for p in (REPO_ROOT / "firmware" / "testimages").glob("*.c"))
@@ -137,7 +137,8 @@ def test_the_size_report_matches_the_images_and_the_mcu_capacity(build: Build) -
         assert abs(float(row["flash_pct"]) - 100 * flash / mcu.flash_bytes) <= PCT_PRINT_RESOLUTION, label
         assert abs(float(row["ram_pct"]) - 100 * ram / mcu.sram_bytes) <= PCT_PRINT_RESOLUTION, label
         role = b.board.robot if label.startswith("robot") else b.board.scanner  # test images: scanner's
-        assert (int(row["flash_limit"]), int(row["ram_limit"])) == (role.flash_limit_bytes, role.ram_limit_bytes)
+        limits = (int(row["flash_limit"]), int(row["ram_limit"]))
+        assert limits == (role.flash_limit_bytes, role.ram_limit_bytes), label
 
 
 @pytest.mark.parametrize("role", ROLES)
@@ -159,8 +160,8 @@ def test_an_image_that_would_overwrite_the_bootloader_does_not_link(board: Board
     text = board.path.read_text()
     scanner_bootloader = r"(?m)^(\[scanner\][^\[]*?)^bootloader_bytes = \d+"
     text = re.sub(scanner_bootloader, r"\1bootloader_bytes = 4096", text, count=1)
-    edited.write_text(re.sub(r"(?m)^(\[scanner\][^\[]*?)^flash_headroom_bytes = \d+", r"\1flash_headroom_bytes = 0",
-                             text, count=1))
+    headroom = r"(?m)^(\[scanner\][^\[]*?)^flash_headroom_bytes = \d+"
+    edited.write_text(re.sub(headroom, r"\1flash_headroom_bytes = 0", text, count=1))
     done = Build(board, str(edited), tmp_path / "out").make("EXTRA_CFLAGS=-O2")
     assert done.returncode != 0
     assert "region `text' overflowed" in output(done) or "will not fit in region `text'" in output(done)
@@ -176,8 +177,8 @@ def test_an_image_that_eats_the_flash_headroom_does_not_build(board: Board, tmp_
     done = Build(board, str(edited), tmp_path / "out").make()
     assert done.returncode != 0
     limit = board.scanner.program_bytes - 24576
-    assert re.search(rf"^size-report: scanner\.elf: \d+ B of flash is over its limit of {limit} B", output(done),
-                     re.M), output(done)
+    over = rf"^size-report: scanner\.elf: \d+ B of flash is over its limit of {limit} B"
+    assert re.search(over, output(done), re.M), output(done)
     assert not (tmp_path / "out" / "scanner.elf").exists()
 
 

@@ -24,7 +24,8 @@ def mark(bench, board: Board, role: str, elf: Path) -> stackpeak.Peak:
                              load_mcu(controller.mcu).sram_bytes)
 
 
-def test_a_fix_deepens_the_mark_and_keeps_a_quarter_of_the_ram_free(board: Board, firmware: dict[str, Path]) -> None:
+def test_a_fix_deepens_the_mark_and_keeps_a_quarter_of_the_ram_free(board: Board,
+                                                                    firmware: dict[str, Path]) -> None:
     with emulated_scanner(board, firmware) as (bench, client):
         booted = {role: mark(bench, board, role, firmware[role]) for role in ("scanner", "robot")}
         client.require("LOC", timeout=2 * board.timing.scan_budget_ms / 1000)
