@@ -53,6 +53,19 @@ BROKEN = {
 }
 
 
+def refusal(tmp_path: Path, change: tuple[str, str]) -> str:
+    """check-board on rev-a with one change: it exits 1 with one line on stderr, which is returned."""
+    old, new = change
+    assert old in REV_A, f"the reference file no longer has {old!r}"
+    broken = tmp_path / "rev-a.toml"
+    broken.write_text(REV_A.replace(old, new, 1))
+    done = check_board(broken)
+    assert done.returncode == 1, done.stdout + done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    return lines[0]
+
+
 HEADROOM = {
     # 24 KB kept free below optiboot leaves 7,680 B for the scanner image: it does not keep it
     "flash": (("flash_headroom_bytes = 3584", "flash_headroom_bytes = 24576"),
@@ -68,25 +81,10 @@ def test_an_image_that_does_not_keep_the_headroom_is_refused_by_name(tmp_path: P
                                                                      reason: str) -> None:
     """The board file's headroom, not the MCU's capacity, is the limit; the one line names the image,
     its size and the limit."""
-    old, new = change
-    assert old in REV_A, f"the reference file no longer has {old!r}"
-    broken = tmp_path / "rev-a.toml"
-    broken.write_text(REV_A.replace(old, new, 1))
-    done = check_board(broken)
-    assert done.returncode == 1, done.stdout + done.stderr
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1 and re.search(reason, lines[0]), done.stderr
+    assert re.search(reason, refusal(tmp_path, change))
 
 
 @pytest.mark.parametrize(("change", "reason"), BROKEN.values(), ids=BROKEN.keys())
 def test_a_broken_revision_is_refused_with_its_reason(tmp_path: Path, change: tuple[str, str],
                                                       reason: str) -> None:
-    old, new = change
-    assert old in REV_A, f"the reference file no longer has {old!r}"
-    broken = tmp_path / "rev-a.toml"
-    broken.write_text(REV_A.replace(old, new, 1))
-    done = check_board(broken)
-    assert done.returncode == 1, done.stdout + done.stderr
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1 and reason in lines[0], done.stderr
-    assert "Traceback" not in done.stderr
+    assert reason in refusal(tmp_path, change)
