@@ -16,8 +16,10 @@ from typing import TYPE_CHECKING, Protocol
 from weakref import WeakValueDictionary
 
 from ledloc.board import firmware
+from ledloc.board.mcu import load_mcu
 
 from . import capi as emu
+from . import stackpeak
 
 if TYPE_CHECKING:
     from ledloc.board.description import Board
@@ -193,14 +195,12 @@ class Bench:
 
     def _record_stack_peaks(self) -> None:
         """Every board's stack high-water mark into the session's record (ledloc.emu.stackpeak)."""
-        from ledloc.board.mcu import load_mcu
-
-        from . import stackpeak
-
         for name, image in self._images.items():
-            stackpeak.record(stackpeak.measure(lambda end, name=name: self.stack_peak(name, end),
-                                               image.revision or "?", image.role or name, image.elf,
-                                               load_mcu(image.mcu).sram_bytes))
+            peak = stackpeak.measure(lambda end, name=name: self.stack_peak(name, end),
+                                     image.revision or "?", image.role or name, image.elf,
+                                     load_mcu(image.mcu).sram_bytes)
+            if peak is not None:
+                stackpeak.record(peak)
 
     def stack_peak(self, board: str, static_end: int) -> int:
         """The most stack the board has used since it was loaded, bytes: the lowest SRAM address at or

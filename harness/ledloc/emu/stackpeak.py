@@ -55,15 +55,16 @@ class Peak:
 
 
 @lru_cache(maxsize=64)
-def static_data(elf: str, mtime_ns: int) -> tuple[int, int]:
+def static_data(elf: str, mtime_ns: int) -> tuple[int, int] | None:
     """(start, end) SRAM addresses of the image's static data (__data_start, _end; the firmware has no
-    heap, so above _end is the stack's)."""
+    heap, so above _end is the stack's); None for an image without avr-libc's start-up (a test image
+    built -nostartfiles has no such symbols and no stack of its own to measure)."""
     del mtime_ns  # part of the cache key only: a rebuilt image is read again
     out = subprocess.run(["avr-nm", elf], capture_output=True, text=True, check=True).stdout
     symbols = {parts[2]: int(parts[0], 16) - AVR_DATA_OFFSET for parts in map(str.split, out.splitlines())
                if len(parts) == 3}
     if "__data_start" not in symbols or "_end" not in symbols:
-        raise StackError(f"{elf}: no __data_start or _end symbol: cannot tell where the static data is")
+        return None
     return symbols["__data_start"], symbols["_end"]
 
 
@@ -71,9 +72,13 @@ _worst: dict[tuple[str, str], Peak] = {}
 _since_mark: list[Peak] = []
 
 
-def measure(read_peak, revision: str, role: str, elf: Path, sram_bytes: int) -> Peak:
-    """One board's mark; read_peak(static end address) -> stack bytes (the emulator's reading)."""
-    start, end = static_data(str(elf), elf.stat().st_mtime_ns)
+def measure(read_peak, revision: str, role: str, elf: Path, sram_bytes: int) -> Peak | None:
+    """One board's mark; read_peak(static end address) -> stack bytes (the emulator's reading); None
+    for an image without static-data symbols (see static_data)."""
+    static = static_data(str(elf), elf.stat().st_mtime_ns)
+    if static is None:
+        return None
+    start, end = static
     return Peak(revision, role, str(elf), sram_bytes, end - start, read_peak(end))
 
 
