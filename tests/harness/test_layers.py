@@ -17,6 +17,8 @@ import pytest
 
 from ledloc.paths import REPO_ROOT
 
+pytestmark = pytest.mark.board_independent
+
 PACKAGE = REPO_ROOT / "harness" / "ledloc"
 LINT_IMPORTS = Path(sys.executable).with_name("lint-imports")
 
