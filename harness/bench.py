@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import heapq
 import itertools
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -44,6 +45,15 @@ class StrictModeViolation(BenchError):
     """Strict mode: a chip model was used in a way it does not model (the message says how)."""
 
 
+class UartMismatch(BenchError):
+    """A character crossed a UART line whose ends disagree on the rate or the frame format: a real port
+    would read garbage and framing errors (the message gives both ends' settings)."""
+
+
+class UntaggedImage(UserWarning):
+    """An image without (some of) its .mmcu tags was loaded with what the board file and the slot say."""
+
+
 class SimTimeout(TimeoutError):
     """A bounded wait ran out of simulated time; the message says what was awaited."""
 
@@ -53,6 +63,7 @@ _STATUS_EXCEPTIONS = {
     emu.LLE_ERR_CRASH: BoardCrashed,
     emu.LLE_ERR_HALT: BoardCrashed,
     emu.LLE_ERR_STRICT: StrictModeViolation,
+    emu.LLE_ERR_UART: UartMismatch,
 }
 
 
@@ -103,6 +114,7 @@ class Bench:
         if quantum_ns is not None:
             self.set_quantum_ns(quantum_ns)
         self.boards: dict[str, int] = {}
+        self.image_warnings: dict[str, str] = {}  # board -> what was assumed loading its image
         self.uart_baud = uart_baud or DEFAULT_UART_BAUD
         for image in images:
             self._add(image)
@@ -177,6 +189,10 @@ class Bench:
             enc(image.revision), enc(image.role), image.vcc_mv, image.avcc_mv, image.aref_mv,
         ))
         self.boards[image.name] = index
+        warning = self._lib.lle_board_warning(self._h, index).decode(errors="replace")
+        if warning:
+            self.image_warnings[image.name] = warning
+            warnings.warn(UntaggedImage(warning), stacklevel=4)
 
     def index(self, board: str) -> int:
         try:
@@ -320,6 +336,15 @@ class Bench:
         n = self._lib.lle_uart_read(self._h, self.index(board), buf, max_bytes)
         return buf.raw[:n]
 
+    def uart_read_timed(self, board: str) -> list[tuple[int, int]]:
+        """Every byte the board has sent and the host has not read, with the simulated time (ns) the
+        firmware wrote it to UDR0."""
+        index, out = self.index(board), []
+        while self.uart_available(board):
+            t_ns = self._lib.lle_uart_oldest_ns(self._h, index)
+            out.append((t_ns, self.uart_read(board, 1)[0]))
+        return out
+
     def uart_available(self, board: str) -> int:
         return self._lib.lle_uart_available(self._h, self.index(board))
 
@@ -328,6 +353,13 @@ class Bench:
 
     def uart_discard_host_pending(self, board: str) -> None:
         self._lib.lle_uart_discard_host_pending(self._h, self.index(board))
+
+    def set_uart_line(self, board: str, baud: int, bytesize: int = 8, parity: str = "N") -> None:
+        """The host end of the board's UART line (what a port opened at these settings would be): a
+        character crossing it while the firmware's USART0 disagrees stops the bench (UartMismatch)."""
+        index = self.index(board)
+        self._check(self._lib.lle_uart_set_baud(self._h, index, baud))
+        self._check(self._lib.lle_uart_set_format(self._h, index, bytesize, parity.encode()))
 
     def uart_char_time(self) -> float:
         """Simulated seconds one 8N1 character takes on the host line."""

@@ -34,6 +34,7 @@ LLE_ERR_CAUSALITY = -5
 LLE_ERR_SYS = -6
 LLE_ERR_SIMAVR = -7
 LLE_ERR_STRICT = -8
+LLE_ERR_UART = -9
 
 # enum lle_reset_cause, by the names the harness uses.
 RESET_CAUSES = {"power-on": 0, "external": 1, "brown-out": 2, "watchdog": 3}
@@ -72,6 +73,8 @@ _SIGNATURES: dict[str, tuple[object, list[object]]] = {
     "lle_board_reset": (c_int, [c_void_p, c_int, c_int, c_uint64]),
     "lle_board_resets": (c_int64, [c_void_p, c_int]),
     "lle_uart_set_baud": (c_int, [c_void_p, c_int, c_uint32]),
+    "lle_uart_set_format": (c_int, [c_void_p, c_int, c_int, c_char]),
+    "lle_board_warning": (c_char_p, [c_void_p, c_int]),
     "lle_uart_write": (c_int, [c_void_p, c_int, c_char_p, c_size_t]),
     "lle_uart_read": (c_size_t, [c_void_p, c_int, c_char_p, c_size_t]),
     "lle_uart_available": (c_size_t, [c_void_p, c_int]),

@@ -161,9 +161,8 @@ class EmulatedSerial(serial.SerialBase):
         self.is_open = False
 
     def _reconfigure_port(self) -> None:
-        if self.is_open and self._bench is not None:
-            self._bench._check(self._bench._lib.lle_uart_set_baud(
-                self._bench._h, self._bench.index(self._board), self._baudrate))
+        if self.is_open and self._bench is not None:  # the host end of the line, as a real port sets it
+            self._bench.set_uart_line(self._board, self._baudrate, self._bytesize, self._parity)
         if self._timeout is None:
             raise ValueError("an emulated port needs a finite timeout (simulated seconds), not None")
 

@@ -29,6 +29,7 @@ enum lle_status {
 	LLE_ERR_SYS = -6,       /* an operating-system call failed (pty, memory) */
 	LLE_ERR_SIMAVR = -7,    /* simavr logged an error while the board ran */
 	LLE_ERR_STRICT = -8,    /* strict mode: a part was used in a way it does not model */
+	LLE_ERR_UART = -9,      /* a character crossed a UART line whose two ends disagree on rate or format */
 };
 
 typedef struct lle_bench lle_bench_t;
@@ -51,15 +52,20 @@ void lle_bench_set_strict(lle_bench_t *bench, int strict);
 int lle_bench_set_batch_cycles(lle_bench_t *bench, uint64_t cycles);
 
 /*
- * Load a board from an ELF. The ELF's .mmcu section must name expect_mcu and expect_f_cpu (simavr's
- * tags) and, where given (non-NULL), the ledloc tags for board revision and role; a mismatch is
- * refused with LLE_ERR_ELF. Voltages in mV (simavr silently assumes 3300 otherwise).
- * Returns the board index (>= 0) or a negative error.
+ * Load a board from an ELF or an Intel HEX file (told apart by content). The tags of an ELF's .mmcu
+ * section (simavr's MCU and F_CPU, ledloc's board revision and role) that are present must be
+ * expect_mcu, expect_f_cpu and, where given (non-NULL), expect_revision and expect_role: every
+ * mismatch is refused at once with LLE_ERR_ELF. Tags that are absent (all of them for a HEX file or
+ * an ELF without the section) are taken from the expectations, and lle_board_warning says so. A .mmcu
+ * section anywhere but 0x910000 is refused (it corrupts the image). Voltages in mV (simavr silently
+ * assumes 3300 otherwise). Returns the board index (>= 0) or a negative error.
  */
 int lle_bench_add_board(lle_bench_t *bench, const char *name, const char *elf_path,
                         const char *expect_mcu, uint32_t expect_f_cpu,
                         const char *expect_revision, const char *expect_role,
                         uint32_t vcc_mv, uint32_t avcc_mv, uint32_t aref_mv);
+/* One line saying what was assumed loading the board's image (missing tags), "" when nothing. */
+const char *lle_board_warning(const lle_bench_t *bench, int board);
 int lle_bench_board_count(const lle_bench_t *bench);
 int lle_bench_board_index(const lle_bench_t *bench, const char *name);
 
@@ -99,8 +105,13 @@ int lle_board_reset(lle_bench_t *bench, int board, int cause, uint64_t hold_ns);
 int64_t lle_board_resets(const lle_bench_t *bench, int board);
 
 /* --- UART0 of a board, bridged to the host -------------------------------------------------- */
-/* The host line's baud rate (the default is 115200): host bytes arrive one character time apart. */
+/* The host line's baud rate (the default is 115200): host bytes arrive one character time apart. A
+ * character that crosses the line while the firmware's USART0 (UBRR0, U2X0, UCSR0B/C, whatever the
+ * order they were written in) is at a rate or frame format its receiver, or the host's, could not
+ * read (ATmega328P §20.8.3) stops the bench with LLE_ERR_UART and both lines' settings. */
 int lle_uart_set_baud(lle_bench_t *bench, int board, uint32_t baud);
+/* The host line's frame: 5..8 data bits, parity 'N', 'E' or 'O' (the default is 8N1). */
+int lle_uart_set_format(lle_bench_t *bench, int board, int data_bits, char parity);
 /* Queue bytes from the host; they enter the board's receiver as its flow control allows. */
 int lle_uart_write(lle_bench_t *bench, int board, const uint8_t *data, size_t len);
 /* Take up to len bytes the board has transmitted; returns the count. */

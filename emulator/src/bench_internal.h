@@ -60,11 +60,29 @@ typedef struct lle_event_queue {
 
 struct avr_uart_t;
 
+/* The firmware's USART0 line as its registers set it. */
+typedef struct lle_uart_line {
+	uint32_t clocks_per_bit; /* (UBRR0 + 1) * 16, or * 8 with U2X0 */
+	uint8_t data_bits, parity, stop_bits; /* parity as UPM01:0: 0 none, 2 even, 3 odd */
+	bool u2x;
+} lle_uart_line_t;
+
+/* A USART0 register whose write the bench watches, and the handler it had (NULL: a plain store). */
+typedef struct lle_uart_hook {
+	uint16_t addr;
+	avr_io_write_t write;
+	void *param;
+} lle_uart_hook_t;
+
+#define LLE_UART_HOOKS 5
+
 typedef struct lle_uart_bridge {
 	avr_irq_t *irq;        /* the board's UART IRQs (INPUT, OUTPUT, XON, XOFF) */
 	struct avr_uart_t *simavr;         /* simavr's USART0 ... */
-	avr_io_write_t simavr_baud_write;  /* ... and its UBRR0L handler, which the bench wraps */
-	uint32_t baud;         /* the host line's rate, as the board file states it */
+	lle_uart_hook_t hooks[LLE_UART_HOOKS]; /* ... and its line registers' handlers, which the bench wraps */
+	int hook_count;
+	uint32_t baud;         /* the host line's rate (the board file's, or the port's) */
+	uint8_t host_data_bits, host_parity; /* the host line's frame (stop bits: 1) */
 	bool rx_ready;         /* the board's receive FIFO has room (XON seen after XOFF) */
 	bool sending;          /* a character is on the line towards the board */
 	lle_bytes_t to_board;  /* host bytes not yet accepted */
@@ -87,6 +105,7 @@ typedef struct lle_board {
 	lle_uart_bridge_t uart;
 	bool failed;
 	char last_error[256];    /* the last error simavr logged for this board */
+	char warning[LLE_ERROR_LEN]; /* what the bench assumed loading the image ("" when nothing) */
 	struct lle_gdb *gdb;     /* a debugger stub on this board (src/gdb.c), or NULL */
 	avr_run_t run;           /* simavr's run callback after load: another one is simavr's watchdog asking
 	                            for a reset (src/reset.c) */
@@ -290,13 +309,15 @@ int lle_spi_fix_install(lle_board_t *board);
 
 /* --- mmcu_tags.c ---------------------------------------------------------------------------- */
 typedef struct lle_mmcu_info {
+	bool has_section;        /* a .mmcu section at LEDLOC_MMCU_SECTION_ADDR; absent tags are empty / 0 */
 	char mcu[64];
 	uint32_t f_cpu;
 	char revision[64];
 	char role[64];
 	char firmware[64];
 } lle_mmcu_info_t;
-/* Read simavr's and ledloc's tags from the ELF's .mmcu section; the reason on failure in err. */
+/* Read simavr's and ledloc's tags from the ELF's .mmcu section (none is not an error, a misplaced one
+ * is); the reason on failure in err. */
 int lle_mmcu_read(const char *elf_path, lle_mmcu_info_t *info, char *err, size_t err_len);
 
 #endif

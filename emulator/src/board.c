@@ -1,13 +1,15 @@
 /*
- * board.c — one AVR board under simavr: load and check its ELF, skip sleep instantly, run it in
+ * board.c — one AVR board under simavr: load and check its image (ELF or Intel HEX), skip sleep instantly, run it in
  * bounded slices, and report crashes with the board's name and PC.
  */
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "avr_ioport.h"
 #include "sim_elf.h"
+#include "sim_hex.h"
 #include "bench_internal.h"
 
 /* simavr's elf_firmware_t grows at its end when built with ELF_SYMBOLS; leave room for either. */
@@ -24,30 +26,127 @@ static void sleep_skip(avr_t *avr, avr_cycle_count_t how_long)
 		board->sleep_cycles += how_long + 1;
 }
 
-static int check_expected(lle_bench_t *bench, const char *name, const char *elf_path, const char *what,
-                          const char *found, const char *expected)
+/* Append "<sep><text>" to buf (NUL-terminated, truncated at size). */
+static void add_item(char *buf, size_t size, const char *sep, const char *fmt, ...)
+	__attribute__((format(printf, 4, 5)));
+
+static void add_item(char *buf, size_t size, const char *sep, const char *fmt, ...)
 {
-	if (expected && strcmp(found, expected) != 0)
-		return lle_fail(bench, LLE_ERR_ELF, "board '%s': %s was built for %s '%s', the board file says '%s'",
-		                name, elf_path, what, *found ? found : "(none)", expected);
+	size_t len = strlen(buf);
+	if (len && len + 1 < size)
+		len += (size_t)snprintf(buf + len, size - len, "%s", sep);
+	if (len + 1 >= size)
+		return;
+	va_list ap;
+	va_start(ap, fmt);
+	vsnprintf(buf + len, size - len, fmt, ap);
+	va_end(ap);
+}
+
+/* One string tag: absent -> `missing`, present and not what the board file says -> `wrong`. */
+static void check_tag(char *wrong, char *missing, size_t size, const char *what, const char *found,
+                      const char *expected)
+{
+	if (!*found)
+		add_item(missing, size, ", ", "%s", what);
+	else if (expected && strcmp(found, expected) != 0)
+		add_item(wrong, size, "; ", "%s '%s', the board file says '%s'", what, found, expected);
+}
+
+/*
+ * The image's tags against the board file, all at once: every wrong tag in one refusal, every absent
+ * one in one warning line (board->warning). What is absent is taken from the board file (MCU, F_CPU)
+ * and the slot (role); a missing revision is simply not checked.
+ */
+static int check_tags(lle_bench_t *bench, const char *name, const char *path, bool hex, const lle_mmcu_info_t *info,
+                      const char *expect_mcu, uint32_t expect_f_cpu, const char *expect_revision,
+                      const char *expect_role, char *warning, size_t warning_len)
+{
+	char wrong[LLE_ERROR_LEN] = "", missing[LLE_ERROR_LEN] = "";
+	check_tag(wrong, missing, sizeof(wrong), "MCU", info->mcu, expect_mcu);
+	if (!info->f_cpu)
+		add_item(missing, sizeof(missing), ", ", "F_CPU");
+	else if (expect_f_cpu && info->f_cpu != expect_f_cpu)
+		add_item(wrong, sizeof(wrong), "; ", "F_CPU %u Hz, the board file says %u Hz", info->f_cpu, expect_f_cpu);
+	check_tag(wrong, missing, sizeof(wrong), "board revision", info->revision, expect_revision);
+	check_tag(wrong, missing, sizeof(wrong), "role", info->role, expect_role);
+	if (*wrong)
+		return lle_fail(bench, LLE_ERR_ELF, "board '%s': %s was built for %s%s%s", name, path, wrong,
+		                *missing ? "; and it has no tag for " : "", missing);
+	if ((!*info->mcu && !expect_mcu) || (!info->f_cpu && !expect_f_cpu))
+		return lle_fail(bench, LLE_ERR_ELF, "board '%s': %s has no %s tag and the bench was given none", name,
+		                path, !*info->mcu && !expect_mcu ? "MCU" : "F_CPU");
+	if (*missing)
+		snprintf(warning, warning_len,
+		         "board '%s': %s %s %s; loaded as %s at %u Hz for role '%s', as the board file and the slot "
+		         "say (docs/own-firmware.md)",
+		         name, path, hex ? "is an Intel HEX file, no tags for" : info->has_section ?
+		         "has no .mmcu tag for" : "has no .mmcu section, no tags for", missing,
+		         *info->mcu ? info->mcu : expect_mcu, info->f_cpu ? info->f_cpu : expect_f_cpu,
+		         *info->role ? info->role : expect_role ? expect_role : "(none)");
 	return LLE_OK;
 }
 
-static int check_mmcu(lle_bench_t *bench, const char *name, const char *elf_path, const char *expect_mcu,
-                      uint32_t expect_f_cpu, const char *expect_revision, const char *expect_role)
+/* An Intel HEX image starts with a record mark; an ELF with 0x7f 'E' 'L' 'F'. */
+static bool is_ihex(const char *path)
 {
-	lle_mmcu_info_t info;
-	char err[256];
-	if (lle_mmcu_read(elf_path, &info, err, sizeof(err)) < 0)
-		return lle_fail(bench, LLE_ERR_ELF, "board '%s': %s", name, err);
-	int rc = check_expected(bench, name, elf_path, "MCU", info.mcu, expect_mcu);
-	if (rc == LLE_OK)
-		rc = check_expected(bench, name, elf_path, "board revision", info.revision, expect_revision);
-	if (rc == LLE_OK)
-		rc = check_expected(bench, name, elf_path, "role", info.role, expect_role);
-	if (rc == LLE_OK && expect_f_cpu && info.f_cpu != expect_f_cpu)
-		rc = lle_fail(bench, LLE_ERR_ELF, "board '%s': %s was built for F_CPU %u Hz, the board file says %u Hz",
-		              name, elf_path, info.f_cpu, expect_f_cpu);
+	FILE *f = fopen(path, "r");
+	int c = f ? fgetc(f) : EOF;
+	if (f)
+		fclose(f);
+	return c == ':';
+}
+
+/* An Intel HEX image as simavr's firmware: the flash chunks (addresses below simavr's EEPROM offset)
+ * merged into one image, gaps erased (0xFF, as on an erased flash), the EEPROM chunk apart. */
+static int read_ihex(lle_bench_t *bench, const char *name, const char *path, elf_firmware_t *fw)
+{
+	ihex_chunk_p chunks = NULL;
+	int count = read_ihex_chunks(path, &chunks);
+	if (count <= 0)
+		return lle_fail(bench, LLE_ERR_ELF, "board '%s': %s is not a readable Intel HEX file", name, path);
+	uint32_t lo = UINT32_MAX, hi = 0;
+	for (int i = 0; i < count; i++)
+		if (chunks[i].baseaddr < AVR_SEGMENT_OFFSET_EEPROM && chunks[i].size) {
+			lo = chunks[i].baseaddr < lo ? chunks[i].baseaddr : lo;
+			hi = chunks[i].baseaddr + chunks[i].size > hi ? chunks[i].baseaddr + chunks[i].size : hi;
+		}
+	int rc = LLE_OK;
+	if (lo >= hi)
+		rc = lle_fail(bench, LLE_ERR_ELF, "board '%s': %s holds no flash data", name, path);
+	else if (!(fw->flash = malloc(hi - lo)))
+		rc = lle_fail(bench, LLE_ERR_SYS, "out of memory loading %s", path);
+	if (rc == LLE_OK) {
+		memset(fw->flash, 0xFF, hi - lo);
+		fw->flashbase = lo;
+		fw->flashsize = hi - lo;
+	}
+	for (int i = 0; rc == LLE_OK && i < count; i++) {
+		if (chunks[i].baseaddr < AVR_SEGMENT_OFFSET_EEPROM) {
+			memcpy(fw->flash + (chunks[i].baseaddr - lo), chunks[i].data, chunks[i].size);
+		} else if (!fw->eeprom && (fw->eeprom = malloc(chunks[i].size))) {
+			memcpy(fw->eeprom, chunks[i].data, chunks[i].size);
+			fw->eesize = chunks[i].size;
+		}
+	}
+	free_ihex_chunks(chunks);
+	return rc;
+}
+
+/* The image as simavr's firmware, its MCU and clock taken from the tags or (absent) the board file. */
+static int read_image(lle_bench_t *bench, const char *name, const char *path, bool hex,
+                      const lle_mmcu_info_t *info, const char *expect_mcu, uint32_t expect_f_cpu,
+                      elf_firmware_t *fw)
+{
+	int rc = LLE_OK;
+	if (hex)
+		rc = read_ihex(bench, name, path, fw);
+	else if (elf_read_firmware(path, fw) != 0)
+		rc = lle_fail(bench, LLE_ERR_ELF, "board '%s': simavr could not read %s", name, path);
+	if (rc == LLE_OK) {
+		snprintf(fw->mmcu, sizeof(fw->mmcu), "%s", *info->mcu ? info->mcu : expect_mcu);
+		fw->frequency = info->f_cpu ? info->f_cpu : expect_f_cpu;
+	}
 	return rc;
 }
 
@@ -55,18 +154,31 @@ int lle_board_load(lle_bench_t *bench, lle_board_t *board, const char *name, con
                    const char *expect_mcu, uint32_t expect_f_cpu, const char *expect_revision,
                    const char *expect_role, uint32_t vcc_mv, uint32_t avcc_mv, uint32_t aref_mv)
 {
-	int rc = check_mmcu(bench, name, elf_path, expect_mcu, expect_f_cpu, expect_revision, expect_role);
+	lle_mmcu_info_t info = {0};
+	char err[LLE_ERROR_LEN], warning[LLE_ERROR_LEN] = "";
+	bool hex = is_ihex(elf_path);
+	if (!hex && lle_mmcu_read(elf_path, &info, err, sizeof(err)) < 0)
+		return lle_fail(bench, LLE_ERR_ELF, "board '%s': %s", name, err);
+	int rc = check_tags(bench, name, elf_path, hex, &info, expect_mcu, expect_f_cpu, expect_revision, expect_role,
+	                    warning, sizeof(warning));
 	if (rc < 0)
 		return rc;
 
 	firmware_buf_t *buf = calloc(1, sizeof(*buf));
 	if (!buf)
 		return lle_fail(bench, LLE_ERR_SYS, "out of memory loading %s", elf_path);
+	rc = read_image(bench, name, elf_path, hex, &info, expect_mcu, expect_f_cpu, &buf->fw);
 	int saved = lle_stdout_mute();
-	avr_t *avr = NULL;
-	if (elf_read_firmware(elf_path, &buf->fw) == 0)
-		avr = avr_make_mcu_by_name(buf->fw.mmcu);
+	avr_t *avr = rc == LLE_OK ? avr_make_mcu_by_name(buf->fw.mmcu) : NULL;
 	if (avr && avr_init(avr) != 0) {
+		free(avr);
+		avr = NULL;
+	}
+	if (avr && buf->fw.flashbase + buf->fw.flashsize > (uint32_t)avr->flashend + 1) {
+		rc = lle_fail(bench, LLE_ERR_ELF, "board '%s': %s holds %u bytes of flash up to 0x%x, more than the %s's %u",
+		              name, elf_path, buf->fw.flashsize, buf->fw.flashbase + buf->fw.flashsize, buf->fw.mmcu,
+		              avr->flashend + 1);
+		avr_terminate(avr);
 		free(avr);
 		avr = NULL;
 	}
@@ -78,11 +190,14 @@ int lle_board_load(lle_bench_t *bench, lle_board_t *board, const char *name, con
 		avr_load_firmware(avr, &buf->fw);
 	}
 	lle_stdout_unmute(saved);
+	free(buf->fw.flash);
+	free(buf->fw.eeprom);
 	free(buf);
 	if (!avr)
-		return lle_fail(bench, LLE_ERR_ELF, "board '%s': simavr could not load %s", name, elf_path);
+		return rc < 0 ? rc : lle_fail(bench, LLE_ERR_ELF, "board '%s': simavr could not load %s", name, elf_path);
 
 	snprintf(board->name, sizeof(board->name), "%s", name);
+	snprintf(board->warning, sizeof(board->warning), "%s", warning);
 	board->uart.pty_master = -1;
 	avr->sleep = sleep_skip;
 	avr->vcc = vcc_mv;
@@ -95,6 +210,12 @@ int lle_board_load(lle_bench_t *bench, lle_board_t *board, const char *name, con
 	if (rc >= 0)
 		rc = lle_reset_install(board);
 	return rc < 0 ? rc : lle_uart_attach(board);
+}
+
+const char *lle_board_warning(const lle_bench_t *bench, int index)
+{
+	lle_board_t *board = lle_board_get(bench, index);
+	return board ? board->warning : "";
 }
 
 void lle_board_unload(lle_board_t *board)

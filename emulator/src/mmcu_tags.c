@@ -1,7 +1,12 @@
 /*
  * mmcu_tags.c — read the .mmcu section of an AVR ELF: simavr's tags (MCU name, F_CPU) and ledloc's
  * (board revision, role, firmware version), so a bench refuses an image built for another board
- * before simavr ever runs it. The record layout is described in firmware/common/ledloc_mmcu_tags.h.
+ * before simavr ever runs it. The record layout is described in firmware/common/ledloc_mmcu_tags.h
+ * and docs/own-firmware.md. An ELF without the section, or without some of the tags, is read as
+ * such (board.c takes what is missing from the board file); a section linked anywhere but
+ * LEDLOC_MMCU_SECTION_ADDR is refused: there the linker gives it memory the MCU uses (it lands in RAM
+ * after .data, or in flash between .text and .data's load image, which then no longer follows .text
+ * where simavr and the start-up code expect it), and the image runs with corrupted data.
  */
 #include <fcntl.h>
 #include <gelf.h>
@@ -68,16 +73,18 @@ int lle_mmcu_read(const char *elf_path, lle_mmcu_info_t *info, char *err, size_t
 			continue;
 		if (strcmp(name, LEDLOC_MMCU_SECTION_NAME) != 0)
 			continue;
+		if (shdr.sh_addr != LEDLOC_MMCU_SECTION_ADDR) {
+			snprintf(err, err_len,
+			         "%s has its .mmcu section at 0x%06llx, inside the MCU's memory, where it corrupts .data: "
+			         "link with -Wl,--section-start=.mmcu=0x%06lx (docs/own-firmware.md)",
+			         elf_path, (unsigned long long)shdr.sh_addr, LEDLOC_MMCU_SECTION_ADDR);
+			goto out;
+		}
+		info->has_section = true;
 		Elf_Data *data = elf_getdata(scn, NULL);
 		if (data && data->d_buf)
 			parse_tags(data->d_buf, data->d_size, info);
 		break;
-	}
-	if (!info->mcu[0] || !info->f_cpu) {
-		snprintf(err, err_len,
-		         "%s has no MCU name and F_CPU in its .mmcu section (build it with firmware/common/mmcu.h)",
-		         elf_path);
-		goto out;
 	}
 	rc = 0;
 out:

@@ -8,8 +8,13 @@
  *
  * simavr 1.6 times every received and sent character as 11 bits (it always counts a parity bit), so
  * an emulated UNO at 115200 baud would take 93.5 µs per character instead of 85 µs and fall behind a
- * host sending back to back. The bench recomputes the character time from the registers after each
- * UBRR0L write, as the datasheet gives it.
+ * host sending back to back; and it computes the rate only when UBRR0L is written, so firmware that
+ * sets U2X0 afterwards (avr-libc's <util/setbaud.h> order) would send at half its rate. The bench
+ * recomputes the character time from the whole register state (UBRR0, U2X0, UCSZ0, UPM0, USBS0) after
+ * a write to any of them, as the datasheet gives it.
+ *
+ * Both ends of the line have a rate and a frame format: a character that crosses it while they
+ * disagree beyond what the receiver tolerates stops the bench (line_mismatch).
  */
 #include <string.h>
 
@@ -18,8 +23,8 @@
 #include "bench_internal.h"
 
 #define UART_NAME '0'
-#define UART_BITS_PER_CHAR 10u /* 8N1: start + 8 data + stop (ATmega328P datasheet §19.4, frame formats) */
 #define UART_DEFAULT_BAUD 115200u
+#define UART_DEFAULT_DATA_BITS 8u
 
 /* ATmega328P datasheet §20.3.1, Table 20-1: one bit lasts 16 (U2X0 = 0) or 8 (U2X0 = 1) times
  * (UBRR0 + 1) clock cycles; §20.4 frame: start bit, 5..9 data bits, optional parity, 1 or 2 stop. */
@@ -29,18 +34,54 @@
 #define UART_UCSRC_UPM_MASK 0x3u
 static const uint8_t UART_DATA_BITS[8] = {5, 6, 7, 8, 8, 8, 8, 9}; /* UCSZ02:0, Table 20-11 */
 
-/* I/O write hook on UBRR0L, in place of simavr's: let simavr configure, then correct its timing. */
-static void on_baud_write(avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param)
+/* The firmware's line from its whole register state (§20.3.1, Table 20-1; §20.4; §20.11): one bit
+ * lasts 16 (U2X0 = 0) or 8 (U2X0 = 1) times (UBRR0 + 1) clocks; a frame is start + data + parity +
+ * stop bits. */
+static lle_uart_line_t firmware_line(const avr_t *avr, const avr_uart_t *p)
+{
+	uint32_t ubrr = avr_regbit_get((avr_t *)avr, p->ubrrl) | (uint32_t)avr_regbit_get((avr_t *)avr, p->ubrrh) << 8;
+	bool u2x = avr_regbit_get((avr_t *)avr, p->u2x);
+	uint8_t size = (uint8_t)(avr_regbit_get((avr_t *)avr, p->ucsz) | avr_regbit_get((avr_t *)avr, p->ucsz2) << 2);
+	lle_uart_line_t line = {
+		.clocks_per_bit = (u2x ? UART_CLOCKS_PER_BIT_U2X : UART_CLOCKS_PER_BIT_NORMAL) * (ubrr + 1),
+		.data_bits = UART_DATA_BITS[size & 7],
+		.parity = (uint8_t)(avr->data[p->r_ucsrc] >> UART_UCSRC_UPM_SHIFT & UART_UCSRC_UPM_MASK),
+		.stop_bits = (uint8_t)(1 + avr_regbit_get((avr_t *)avr, p->usbs)),
+		.u2x = u2x,
+	};
+	return line;
+}
+
+static uint32_t frame_bits(const lle_uart_line_t *line)
+{
+	return 1u + line->data_bits + (line->parity != 0) + line->stop_bits;
+}
+
+/* Recompute simavr's character time from every register it depends on, whatever the write order:
+ * avr-libc's <util/setbaud.h> writes UBRR0H, UBRR0L and then U2X0, Arduino's HardwareSerial U2X0
+ * first, and UCSR0C (frame format) may come last of all. */
+static void update_char_time(lle_board_t *board)
+{
+	avr_uart_t *p = board->uart.simavr;
+	lle_uart_line_t line = firmware_line(board->avr, p);
+	p->cycles_per_byte = (avr_cycle_count_t)line.clocks_per_bit * frame_bits(&line);
+}
+
+/* I/O write hook on UBRR0L, UBRR0H, UCSR0A, UCSR0B and UCSR0C, in place of simavr's (or of the plain
+ * store when simavr has none): let simavr do its part, then correct the timing. */
+static void on_line_register_write(avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param)
 {
 	lle_board_t *board = param;
-	avr_uart_t *p = board->uart.simavr;
-	board->uart.simavr_baud_write(avr, addr, v, p);
-	uint32_t ubrr = avr_regbit_get(avr, p->ubrrl) | (uint32_t)avr_regbit_get(avr, p->ubrrh) << 8;
-	uint32_t clocks = avr_regbit_get(avr, p->u2x) ? UART_CLOCKS_PER_BIT_U2X : UART_CLOCKS_PER_BIT_NORMAL;
-	uint8_t size = (uint8_t)(avr_regbit_get(avr, p->ucsz) | avr_regbit_get(avr, p->ucsz2) << 2);
-	bool parity = (avr->data[p->r_ucsrc] >> UART_UCSRC_UPM_SHIFT & UART_UCSRC_UPM_MASK) != 0;
-	uint32_t bits = 1 + UART_DATA_BITS[size & 7] + parity + 1 + avr_regbit_get(avr, p->usbs);
-	p->cycles_per_byte = (avr_cycle_count_t)clocks * (ubrr + 1) * bits;
+	lle_uart_bridge_t *u = &board->uart;
+	for (int i = 0; i < u->hook_count; i++) {
+		if (u->hooks[i].addr != addr)
+			continue;
+		if (u->hooks[i].write)
+			u->hooks[i].write(avr, addr, v, u->hooks[i].param);
+		else
+			avr_core_watch_write(avr, addr, v);
+	}
+	update_char_time(board);
 }
 
 static avr_uart_t *find_uart(avr_t *avr)
@@ -57,21 +98,74 @@ static int fix_char_time(lle_board_t *board)
 	avr_uart_t *p = find_uart(avr);
 	if (!p)
 		return lle_fail(board->bench, LLE_ERR_ARG, "board '%s' has no UART%c", board->name, UART_NAME);
-	avr_io_addr_t io = AVR_DATA_TO_IO(p->ubrrl.reg);
-	if (avr->io[io].w.param != p) /* someone else shares the register: do not guess */
-		return lle_fail(board->bench, LLE_ERR_SYS, "board '%s': UBRR0L has an unexpected write handler", board->name);
 	board->uart.simavr = p;
-	board->uart.simavr_baud_write = avr->io[io].w.c;
-	avr->io[io].w.c = on_baud_write;
-	avr->io[io].w.param = board;
+	const uint16_t regs[] = {p->ubrrl.reg, p->ubrrh.reg, p->r_ucsra, p->r_ucsrb, p->r_ucsrc};
+	lle_uart_bridge_t *u = &board->uart;
+	for (size_t i = 0; i < sizeof(regs) / sizeof(regs[0]); i++) {
+		avr_io_addr_t io = AVR_DATA_TO_IO(regs[i]);
+		bool seen = false;
+		for (int k = 0; k < u->hook_count; k++)
+			seen |= u->hooks[k].addr == regs[i];
+		if (seen || !regs[i])
+			continue;
+		u->hooks[u->hook_count++] = (lle_uart_hook_t){.addr = regs[i], .write = avr->io[io].w.c,
+		                                              .param = avr->io[io].w.param};
+		avr->io[io].w.c = on_line_register_write;
+		avr->io[io].w.param = board;
+	}
 	return LLE_OK;
+}
+
+/* ATmega328P datasheet §20.8.3 (asynchronous operational range): a receiver sampling S times per bit
+ * takes a frame of D data + parity bits whose bit rate is R times its own when
+ *   Rslow = (D + 1) S / (S - 1 + D S + SF)  <=  R  <=  Rfast = (D + 2) S / ((D + 1) S + SM),
+ * SF and SM the first and middle samples of the majority vote: S = 16, SF = 8, SM = 9 at normal speed,
+ * S = 8, SF = 4, SM = 5 with U2X0 (8N1: 95.36 .. 104.58 % and 95.12 .. 104.35 %, Tables 20-2, 20-3).
+ * The host's UART is taken to sample 16 times per bit, as the UNO's ATmega16U2 and the common USB
+ * bridges do. */
+static bool receiver_accepts(double ratio, unsigned d, bool u2x)
+{
+	double s = u2x ? 8.0 : 16.0, sf = u2x ? 4.0 : 8.0, sm = u2x ? 5.0 : 9.0;
+	double slow = (d + 1) * s / (s - 1 + d * s + sf), fast = (d + 2) * s / ((d + 1) * s + sm);
+	return ratio >= slow && ratio <= fast;
+}
+
+static const char PARITY_LETTER[4] = {'N', '?', 'E', 'O'}; /* UPM01:0 (§20.11.4) */
+
+/* A character crosses the line: stop the bench if the receiver at the other end could not read it.
+ * The host end is the host line (lle_uart_set_baud / _format); the stop bits need not agree (a receiver
+ * checks only the first, §20.7.1). Modelling the garbage a real port would read instead is not worth
+ * it: a mismatch is always a set-up mistake, and the message says which figures disagree. */
+static bool line_mismatch(lle_board_t *board, bool to_board)
+{
+	lle_uart_bridge_t *u = &board->uart;
+	lle_uart_line_t fw = firmware_line(board->avr, u->simavr);
+	double fw_baud = (double)board->avr->frequency / fw.clocks_per_bit;
+	double ratio = to_board ? u->baud / fw_baud : fw_baud / u->baud;
+	unsigned d = fw.data_bits + (fw.parity != 0);
+	bool ok = fw.data_bits == u->host_data_bits && fw.parity == u->host_parity &&
+	          receiver_accepts(ratio, d, to_board && fw.u2x);
+	if (ok)
+		return false;
+	lle_bench_t *bench = board->bench;
+	lle_fail(bench, LLE_ERR_UART,
+	         "board '%s': UART line mismatch %s: the firmware's USART0 is at %.0f baud %u%c%u (UBRR0 %u, U2X0 "
+	         "%d), the host line at %u baud %u%c1; a real port would %s garbage and framing errors "
+	         "(ATmega328P §20.8.3): open the port at the firmware's rate and format",
+	         board->name, to_board ? "host -> board" : "board -> host", fw_baud, fw.data_bits,
+	         PARITY_LETTER[fw.parity & 3], fw.stop_bits, fw.clocks_per_bit / (fw.u2x ? 8 : 16) - 1, fw.u2x,
+	         u->baud, u->host_data_bits, PARITY_LETTER[u->host_parity & 3], to_board ? "deliver" : "read");
+	bench->status = LLE_ERR_UART;
+	return true;
 }
 
 static void send_next(lle_board_t *board, uint32_t value, void *ctx);
 
+/* The host line's character: start + data + parity + one stop bit. */
 static uint64_t char_time_ns(const lle_uart_bridge_t *u)
 {
-	return (LLE_NS_PER_S * UART_BITS_PER_CHAR + u->baud / 2) / u->baud;
+	uint64_t bits = 1u + u->host_data_bits + (u->host_parity != 0) + 1u;
+	return (LLE_NS_PER_S * bits + u->baud / 2) / u->baud;
 }
 
 /* Start the line if it is idle, there is something to send and the receiver has room. */
@@ -93,6 +187,8 @@ static void send_next(lle_board_t *board, uint32_t value, void *ctx)
 	u->sending = false;
 	if (!u->rx_ready || !u->to_board.len)
 		return;
+	if (avr_regbit_get(board->avr, u->simavr->rxen) && line_mismatch(board, true))
+		return;
 	uint8_t byte;
 	lle_bytes_pop(&u->to_board, &byte, 1);
 	avr_raise_irq(u->irq + UART_IRQ_INPUT, byte);
@@ -105,6 +201,8 @@ static void on_tx(struct avr_irq_t *irq, uint32_t value, void *param)
 	(void)irq;
 	lle_board_t *board = param;
 	lle_bench_t *bench = board->bench;
+	if (line_mismatch(board, false))
+		return;
 	if (!lle_bytes_push(&board->uart.to_host, (uint8_t)value, lle_board_time(board)))
 		lle_fail(bench, LLE_ERR_SYS, "out of memory buffering UART output of board '%s'", board->name);
 	if (bench->wait_board == board && board->uart.to_host.len >= bench->wait_bytes && bench->running)
@@ -136,6 +234,8 @@ int lle_uart_attach(lle_board_t *board)
 	lle_uart_bridge_t *u = &board->uart;
 	avr_t *avr = board->avr;
 	u->baud = UART_DEFAULT_BAUD;
+	u->host_data_bits = UART_DEFAULT_DATA_BITS;
+	u->host_parity = 0;
 	u->rx_ready = true;
 	u->irq = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ(UART_NAME), UART_IRQ_INPUT);
 	if (!u->irq)
@@ -169,6 +269,19 @@ int lle_uart_set_baud(lle_bench_t *bench, int index, uint32_t baud)
 	if (!board || baud == 0)
 		return lle_fail(bench, LLE_ERR_ARG, "no board %d or zero baud rate", index);
 	board->uart.baud = baud;
+	return LLE_OK;
+}
+
+int lle_uart_set_format(lle_bench_t *bench, int index, int data_bits, char parity)
+{
+	lle_board_t *board = lle_board_get(bench, index);
+	const char *letters = "NEO";
+	const char *at = parity ? strchr(letters, parity) : NULL;
+	if (!board || data_bits < 5 || data_bits > 8 || !at)
+		return lle_fail(bench, LLE_ERR_ARG, "no board %d, or not a host line format: %d data bits (5..8), "
+		                "parity '%c' (N, E or O)", index, data_bits, parity ? parity : '?');
+	board->uart.host_data_bits = (uint8_t)data_bits;
+	board->uart.host_parity = (uint8_t)(at == letters ? 0 : at == letters + 1 ? 2 : 3);
 	return LLE_OK;
 }
 

@@ -1,10 +1,10 @@
 """A firmware that crashes or halts is reported with the board's name and PC, and the bench refuses
-ELFs that are missing, not AVR, without the .mmcu tags, or built for another board."""
+ELFs that are missing, not AVR or built for another board (images without tags:
+test_foreign_images)."""
 
 from __future__ import annotations
 
 import dataclasses
-import subprocess
 
 import pytest
 
@@ -66,12 +66,3 @@ def test_non_elf_file_is_refused(board, tmp_path):
 def test_host_elf_is_refused(board):
     with pytest.raises(FirmwareMismatch, match="not an AVR ELF"):
         Bench([image_for(board, "scanner", __import__("pathlib").Path("/bin/true"))])
-
-
-def test_elf_without_mmcu_tags_is_refused(board, tmp_path):
-    src = tmp_path / "bare.c"
-    src.write_text("int main(void) { for (;;) {} }\n")
-    elf = tmp_path / "bare.elf"
-    subprocess.run(["avr-gcc", "-mmcu=atmega328p", "-Os", "-o", str(elf), str(src)], check=True)
-    with pytest.raises(FirmwareMismatch, match="no MCU name and F_CPU in its .mmcu section"):
-        Bench([image_for(board, "scanner", elf)])
