@@ -50,6 +50,7 @@ static const char *const hc138_irq_names[HC138_IRQ_COUNT] = {
 
 typedef struct hc138_t {
 	avr_irq_t *irq;          /* HC138_IRQ_COUNT IRQs, in enum order */
+	avr_t *avr;              /* whose cycle counter times the inputs (same-cycle races) */
 	char name[HC138_NAME_LEN];
 	lle_part_log_fn log;
 	void *log_ctx;
@@ -59,14 +60,29 @@ typedef struct hc138_t {
 	uint8_t tied_logged;     /* bit i: "raise on a tied input ignored" already said */
 	uint8_t float_logged;    /* bit i: "floating input" already said */
 	uint8_t y_level;         /* bit j: the level last raised on Yj */
+	uint8_t pull_mask;       /* bit i: a pull resistor on input IRQ i (config pull_<input>=) ... */
+	uint8_t pull_level;      /* ... to this level: what the input reads while floating */
 	uint32_t changes;        /* evaluations that changed at least one output */
+
+	uint64_t address_cycle;  /* cycle of the last address input change, and which input ... */
+	uint8_t address_input;
+	bool address_changed;    /* ... valid once one happened */
+	uint64_t enable_cycle;   /* cycle of the last change of "enabled" (E1 E2 E3 = L L H), which input ... */
+	uint8_t enable_input;
+	bool enable_changed;     /* ... valid once one happened */
+	uint32_t violations;     /* address changes racing the enables: glitches on a wrong Y */
+	bool strict;             /* a violation is a failure (kind->failed) */
 } hc138_t;
 
-/* Allocate the IRQs on avr's pool; inputs start LOW, so all Y start HIGH. env may be NULL. */
+/* Allocate the IRQs on avr's pool; inputs start LOW (pulled ones at their pull's level, see
+ * hc138_pull), so all Y start HIGH. env may be NULL. */
 void hc138_init(avr_t *avr, hc138_t *p, const char *name, const lle_part_env_t *env);
 /* Tie input HC138_IRQ_E1/E2/E3 to level: raises on it are ignored from now on. Returns -1 for
  * another input. */
 int hc138_tie(hc138_t *p, int input, bool level);
+/* A pull resistor on input HC138_IRQ_A0..E3 to level: the input takes that level now if nothing has
+ * driven it yet, and whenever it floats. */
+void hc138_pull(hc138_t *p, int input, bool level);
 /* Free the IRQs (before the avr_t is terminated). */
 void hc138_release(hc138_t *p);
 

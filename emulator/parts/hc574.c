@@ -26,8 +26,14 @@
  *
  * Inputs: only the level matters (0 = LOW, non-zero = HIGH); a raise that does not change the
  * level does nothing. A raise with IRQ_FLAG_FLOATING (simavr keeps that flag across plain
- * avr_raise_irq until avr_raise_irq_float(..., 0)) is an undriven CMOS input: it reads as its last
- * level and "floating input" is logged once per pin.
+ * avr_raise_irq until avr_raise_irq_float(..., 0)) is an undriven CMOS input, one rule at power-up
+ * and whenever a driver lets go (an MCU reset tri-states its pins): with a pull resistor (config
+ * pull_<input>=0|1, from the board file) it reads the pull's level, which an RC of 10 kΩ and a few pF
+ * reaches within one AVR cycle; without one it keeps the level it last had (the charge on its gate;
+ * LOW at power-up, uncharged) and "floating input" is logged once per pin.
+ *
+ * Strict mode: a set-up/hold violation is a failure (kind->failed), as unmodelled use is for the
+ * radio: the latched value is undefined on the chip, so a run that goes on after one proves nothing.
  *
  * Stuck-at faults (property stuck=<bit>:<0|1>[,...]|none, the list replaces the previous one): output
  * Q<bit> is stuck LOW or HIGH — a fault of the output pin (shorted to a rail, a dead output stage), so
@@ -81,15 +87,18 @@ static bool hc574_level(const hc574_t *p, int input)
  */
 static bool hc574_input_changes(hc574_t *p, avr_irq_t *irq, uint32_t value, int input)
 {
-	if (irq->flags & IRQ_FLAG_FLOATING) {
-		if (!(p->float_logged & HC574_BIT(input))) {
-			p->float_logged |= HC574_BIT(input);
-			hc574_say(p, "floating input %s: reads as its last level, %d (said once per pin)",
-			          hc574_irq_names[input], hc574_level(p, input));
-		}
-		return false;
-	}
 	bool level = value != 0;
+	if (irq->flags & IRQ_FLAG_FLOATING) {
+		if (!(p->pull_mask & HC574_BIT(input))) {
+			if (!(p->float_logged & HC574_BIT(input))) {
+				p->float_logged |= HC574_BIT(input);
+				hc574_say(p, "floating input %s without a pull resistor: keeps its last level, %d (said once "
+				          "per pin)", hc574_irq_names[input], hc574_level(p, input));
+			}
+			return false;
+		}
+		level = (p->pull_level & HC574_BIT(input)) != 0;
+	}
 	if (level == hc574_level(p, input))
 		return false;
 	if (level)
@@ -176,6 +185,7 @@ void hc574_init(avr_t *avr, hc574_t *p, const char *name, const lle_part_env_t *
 	snprintf(p->name, sizeof(p->name), "%s", name ? name : "hc574");
 	p->log = env ? env->log : NULL;
 	p->log_ctx = env ? env->log_ctx : NULL;
+	p->strict = env ? env->strict != 0 : false;
 	/* simavr copies the names (strdup); its prototype just lacks the inner const. */
 	p->irq = avr_alloc_irq(&avr->irq_pool, 0, HC574_IRQ_COUNT, (const char **)hc574_irq_names);
 
@@ -202,22 +212,54 @@ void hc574_release(hc574_t *p)
 
 /* --- the bench's view ------------------------------------------------------------------------ */
 
+void hc574_pull(hc574_t *p, int input, bool level)
+{
+	p->pull_mask |= HC574_BIT(input);
+	if (level)
+		p->pull_level |= HC574_BIT(input);
+	if (p->irq[input].flags & IRQ_FLAG_INIT) { /* nothing drove it yet: it sits at the pull's level */
+		if (level)
+			p->in_level |= HC574_BIT(input);
+		else
+			p->in_level &= (uint16_t)~HC574_BIT(input);
+		hc574_drive(p);
+	}
+}
+
 static int hc574_kind_init(avr_t *avr, void *part, const char *name, const char *config,
                            const lle_part_env_t *env, char *err, size_t err_len)
 {
-	/* hc574 takes no configuration: name the first word given. */
-	const char *word = config ? config : "";
-	while (isspace((unsigned char)*word))
-		word++;
-	if (*word) {
+	int pull[HC574_IRQ_Q0];
+	for (int i = 0; i < HC574_IRQ_Q0; i++)
+		pull[i] = -1;
+	/* Parse everything first: a refused config allocates nothing. */
+	for (const char *word = config ? config : ""; *word;) {
+		if (isspace((unsigned char)*word)) {
+			word++;
+			continue;
+		}
 		size_t len = strcspn(word, " \t\r\n");
 		const char *eq = memchr(word, '=', len);
 		size_t key_len = eq ? (size_t)(eq - word) : len;
-		snprintf(err, err_len, "unknown config key '%.*s' (hc574 takes no configuration)", (int)key_len,
-		         word);
-		return -1;
+		int input = props_pull_input(word, key_len, hc574_irq_names, HC574_IRQ_D0, HC574_IRQ_OE);
+		if (input < 0) {
+			snprintf(err, err_len, "unknown config key '%.*s' (hc574 takes pull_<d0..d7, cp, oe> = 0|1)",
+			         (int)key_len, word);
+			return -1;
+		}
+		int level = eq ? props_level(eq + 1, len - key_len - 1) : -1;
+		if (level < 0 || pull[input] >= 0) {
+			snprintf(err, err_len, "config key '%.*s': %s", (int)key_len, word,
+			         level < 0 ? "not a level (0, 1, low or high)" : "given twice");
+			return -1;
+		}
+		pull[input] = level;
+		word += len;
 	}
 	hc574_init(avr, part, name, env);
+	for (int i = 0; i < HC574_IRQ_Q0; i++)
+		if (pull[i] >= 0)
+			hc574_pull(part, i, pull[i] != 0);
 	return 0;
 }
 
@@ -253,6 +295,13 @@ static void hc574_kind_release(void *part)
 	hc574_release(part);
 }
 
+/* kind->failed: strict mode's verdict on the set-up/hold violations. */
+static int hc574_kind_failed(const void *part)
+{
+	const hc574_t *p = part;
+	return p->strict && p->violations;
+}
+
 const lle_part_kind_t hc574_kind = {
 	.kind = "hc574",
 	.size = sizeof(hc574_t),
@@ -261,5 +310,6 @@ const lle_part_kind_t hc574_kind = {
 	.init = hc574_kind_init,
 	.irqs = hc574_kind_irqs,
 	.release = hc574_kind_release,
+	.failed = hc574_kind_failed,
 	.set = hc574_kind_set,
 };

@@ -61,6 +61,9 @@ typedef struct hc574_t {
 
 	uint16_t in_level;             /* bit i: level last seen on input IRQ i (D0..D7, CP, OE) */
 	uint16_t float_logged;         /* bit i: "floating input" already said for input IRQ i */
+	uint16_t pull_mask;            /* bit i: a pull resistor on input IRQ i (config pull_<input>=) ... */
+	uint16_t pull_level;           /* ... to this level: what the input reads while floating */
+	bool strict;                   /* a violation is a failure (kind->failed) */
 	uint8_t stored;                /* the flip-flops' contents, bit i = Q i */
 	uint8_t q_level;               /* the level last raised on each Q */
 	uint8_t q_floating;            /* bit i: Q i was last raised floating (OE HIGH) */
@@ -79,9 +82,12 @@ typedef struct hc574_t {
 /*
  * Allocate the IRQs on avr's pool, draw the power-up contents from env->seed and drive them on Q
  * (OE starts LOW). env may be NULL (seed 0, reports to stderr). The bench's kind init also checks
- * the config (hc574 takes none). Runtime property (lle_part_set): stuck=<bit>:<0|1>[,...]|none.
+ * the config (pull_<input>=0|1, hc574_pull). Runtime property (lle_part_set): stuck=<bit>:<0|1>[,...]|none.
  */
 void hc574_init(avr_t *avr, hc574_t *p, const char *name, const lle_part_env_t *env);
+/* A pull resistor on input HC574_IRQ_D0..OE to level: the input takes that level now if nothing has
+ * driven it yet, and whenever it floats. */
+void hc574_pull(hc574_t *p, int input, bool level);
 /* Free the IRQs (before the avr_t is terminated). */
 void hc574_release(hc574_t *p);
 

@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #define PROPS_NUMBER_LEN 64
 #define PROPS_ALLOWED_LEN 128
@@ -156,5 +157,30 @@ int props_list(const props_list_spec_t *spec, const char *value, props_item_t *i
 int props_unknown(const char *key, const char *kind, const char *known, char *err, size_t err_len)
 {
 	snprintf(err, err_len, "unknown property '%s' (%s has: %s)", key, kind, known);
+	return -1;
+}
+
+int props_level(const char *text, size_t len)
+{
+	static const struct {
+		const char *word;
+		int level;
+	} LEVELS[] = {{"0", 0}, {"1", 1}, {"low", 0}, {"high", 1}, {"l", 0}, {"h", 1}};
+	for (size_t i = 0; i < sizeof(LEVELS) / sizeof(LEVELS[0]); i++)
+		if (strlen(LEVELS[i].word) == len && strncasecmp(LEVELS[i].word, text, len) == 0)
+			return LEVELS[i].level;
+	return -1;
+}
+
+#define PROPS_PULL_PREFIX "pull_"
+
+int props_pull_input(const char *key, size_t key_len, const char *const *names, int first, int last)
+{
+	size_t prefix = strlen(PROPS_PULL_PREFIX);
+	if (key_len <= prefix || strncasecmp(key, PROPS_PULL_PREFIX, prefix) != 0)
+		return -1;
+	for (int i = first; i <= last; i++)
+		if (strlen(names[i]) == key_len - prefix && strncasecmp(names[i], key + prefix, key_len - prefix) == 0)
+			return i;
 	return -1;
 }

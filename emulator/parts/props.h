@@ -36,6 +36,13 @@ typedef struct props_item {
  * reason in err naming the key, the bad item and what the key allows. */
 int props_list(const props_list_spec_t *spec, const char *value, props_item_t *items, char *err, size_t err_len);
 
+/* A logic level word: 0, 1, low, high, l, h (any case); -1 for anything else. */
+int props_level(const char *text, size_t len);
+
+/* A config key "pull_<input>" (any case) naming one of names[first..last]: a board-file pull resistor
+ * on that input. Returns the input's index, or -1 when the key is no such name. */
+int props_pull_input(const char *key, size_t key_len, const char *const *names, int first, int last);
+
 /* err = "unknown property '<key>' (<kind> has: <known>)". Returns -1. */
 int props_unknown(const char *key, const char *kind, const char *known, char *err, size_t err_len);
 

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from ledloc.bench import StrictModeViolation
 from ledloc.build import build_firmware
 from ledloc.client import ScannerClient, pattern_hex
 from ledloc.display import Timeline, displayed_frame, ghosts, refresh_timing
@@ -131,8 +132,9 @@ def test_bad_arguments_are_refused_and_the_display_keeps_running(display, board,
 
 def test_the_ghost_check_catches_an_enable_raised_before_the_address(board):
     """The mutation build raises E3 while the bus still holds the last latch byte: a wrong column
-    lights for a moment. The same check that passes on the real firmware must fail here."""
-    with emulated_bench(board, build_firmware(board, mutation="ghost")) as bench:
+    lights for a moment. The same check that passes on the real firmware must fail here (on a lax
+    bench: a strict one stops at the decoder's race first, test below)."""
+    with emulated_bench(board, build_firmware(board, mutation="ghost"), strict=False) as bench:
         client = ScannerClient(EmulatedSerial(bench=bench), reply_timeout=0.05)
         client.wait_ready()
         display = Display(bench, client, board)
@@ -144,3 +146,11 @@ def test_the_ghost_check_catches_an_enable_raised_before_the_address(board):
         found = ghosts(timeline, expected, int(starts[0]), int(starts[-1]))
     assert found, "the mutant showed no ghost: the check cannot fail"
     assert all(g.duration_ns > 0 for g in found)
+
+
+def test_strict_mode_stops_the_ghost_mutant_at_the_decoder_race(board):
+    """The same mutant on the default, strict bench: the address changes while E3 is high, and the
+    74HC138 model stops the run there (the refresh starts at boot), naming the race."""
+    with pytest.raises(StrictModeViolation, match=r"part 'decoder' .*race: A\d changed .*while the decoder"):
+        with emulated_bench(board, build_firmware(board, mutation="ghost")) as bench:
+            bench.run_for(0.01)

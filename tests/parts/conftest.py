@@ -116,24 +116,25 @@ class Decoder(Part):
 
 @pytest.fixture(scope="session")
 def new_bench(board: Board, firmware: dict[str, Path], ledloc_settings: Settings) -> Callable[..., Bench]:
-    """new_bench(seed=None): a fresh bench with only the idle host board (seed None: --bench-seed);
-    the caller closes it."""
+    """new_bench(seed=None, strict=True): a fresh bench with only the idle host board (seed None:
+    --bench-seed); the caller closes it."""
     image = host_image(board, test_image(board, "idle"))
 
-    def make(seed: int | None = None) -> Bench:
-        return Bench([image], seed=ledloc_settings.seed if seed is None else seed)
+    def make(seed: int | None = None, strict: bool = True) -> Bench:
+        return Bench([image], seed=ledloc_settings.seed if seed is None else seed, strict=strict)
 
     return make
 
 
 @pytest.fixture(scope="session")
 def new_latch(new_bench: Callable[..., Bench]) -> Callable[..., AbstractContextManager[Latch]]:
-    """`with new_latch(seed=None) as latch:` a 74HC574 on a fresh bench (one per hypothesis example)."""
+    """`with new_latch(seed=None, strict=True, config="") as latch:` a 74HC574 on a fresh bench (one per
+    hypothesis example); strict=False to let a run go on after a set-up/hold violation."""
 
     @contextmanager
-    def make(seed: int | None = None) -> Iterator[Latch]:
-        with new_bench(seed) as bench:
-            bench.add_part(HOST, "hc574", LATCH)
+    def make(seed: int | None = None, strict: bool = True, config: str = "") -> Iterator[Latch]:
+        with new_bench(seed, strict) as bench:
+            bench.add_part(HOST, "hc574", LATCH, config)
             yield Latch(bench, LATCH)
 
     return make
@@ -141,11 +142,13 @@ def new_latch(new_bench: Callable[..., Bench]) -> Callable[..., AbstractContextM
 
 @pytest.fixture(scope="session")
 def new_decoder(new_bench: Callable[..., Bench]) -> Callable[..., AbstractContextManager[Decoder]]:
-    """`with new_decoder(config="") as decoder:` a 74HC138 on a fresh bench."""
+    """`with new_decoder(config="", strict=False) as decoder:` a 74HC138 on a fresh bench. Not strict by
+    default: the function-table tests change the address while the decoder is enabled on purpose
+    (a race the model logs); the races themselves are tested on strict benches."""
 
     @contextmanager
-    def make(config: str = "", seed: int | None = None) -> Iterator[Decoder]:
-        with new_bench(seed) as bench:
+    def make(config: str = "", seed: int | None = None, strict: bool = False) -> Iterator[Decoder]:
+        with new_bench(seed, strict) as bench:
             bench.add_part(HOST, "hc138", DECODER, config)
             yield Decoder(bench, DECODER)
 

@@ -21,7 +21,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ledloc.bench import BenchError
+from ledloc.bench import BenchError, StrictModeViolation
 
 pytestmark = pytest.mark.emulator_only
 
@@ -121,5 +121,78 @@ def test_raising_a_tied_enable_changes_nothing_and_is_logged(tied_decoder, a, ra
     ("e1=0 tied_y3=1", "tied_y3"),
 ])
 def test_a_bad_config_key_is_refused_by_name(host_bench, config, key):
+    with pytest.raises(BenchError, match=rf"\b{key}\b"):
+        host_bench.add_part("host", "hc138", "decoder", config)
+
+
+# -- races: an address change while enabled, or in the cycle the decoder is enabled or disabled ------
+RACES = {
+    "address while enabled": [("E3", 1), "run", ("A0", 1)],
+    "address then enable, one cycle": [("A1", 1), ("E3", 1)],
+    "disable then address, one cycle": [("E3", 1), "run", ("E3", 0), ("A2", 1)],
+}
+
+
+@pytest.mark.parametrize("steps", RACES.values(), ids=RACES.keys())
+def test_strict_mode_stops_on_an_address_race(new_decoder, steps):
+    """A wrong output glitches LOW on the chip (t_pd from An and En differ): a wrong column lights.
+    On a strict bench the run stops naming the decoder and the address line."""
+    with new_decoder("e1=0 e2=0", strict=True) as decoder:
+        decoder.settle()
+        with pytest.raises(StrictModeViolation, match=r"part 'decoder' .*A\d changed in cycle"):
+            for step in steps:
+                if step == "run":
+                    decoder.settle()
+                else:
+                    decoder.drive(*step)
+            decoder.settle()
+
+
+def test_changing_the_address_with_the_decoder_off_passes_strict_mode(new_decoder):
+    with new_decoder("e1=0 e2=0", strict=True) as decoder:
+        for a in GRAY:
+            decoder.address(a)
+            decoder.settle()
+            decoder.drive("E3", 1)
+            decoder.settle()
+            assert decoder.y() == expected_y(0, 0, 1, a)
+            decoder.drive("E3", 0)
+            decoder.settle()
+
+
+def test_a_floating_e3_with_a_pull_down_disables_the_decoder(new_decoder):
+    """E3 let go while HIGH (the scanner in reset) reads its pull-down: every output HIGH."""
+    with new_decoder("e1=0 e2=0 pull_e3=0") as decoder:
+        decoder.address(5)
+        decoder.settle()
+        decoder.drive("E3", 1)
+        decoder.settle()
+        assert decoder.y() == expected_y(0, 0, 1, 5)
+        decoder.bench.irq_raise_floating(decoder.pin("E3"))
+        decoder.settle()
+        assert decoder.y() == ALL_HIGH
+
+
+def test_a_floating_e3_without_a_pull_keeps_the_column_on(new_decoder):
+    """Without a pull resistor E3 keeps its last level: the column stays sunk through the reset."""
+    with new_decoder("e1=0 e2=0") as decoder:
+        decoder.address(5)
+        decoder.settle()
+        decoder.drive("E3", 1)
+        decoder.settle()
+        decoder.bench.irq_raise_floating(decoder.pin("E3"))
+        decoder.settle()
+        assert decoder.y() == expected_y(0, 0, 1, 5)
+        assert any("without a pull resistor" in line for line in decoder.log_lines())
+
+
+def test_a_pulled_up_e3_enables_the_decoder_from_power_up(new_decoder):
+    with new_decoder("e1=0 e2=0 pull_e3=1") as decoder:
+        assert decoder.y() == expected_y(0, 0, 1, 0)
+
+
+@pytest.mark.parametrize("config", ["pull_e3=x", "pull_y0=1", "pull_e3=0 pull_e3=1"])
+def test_a_bad_pull_is_refused_by_key(host_bench, config):
+    key = config.split(" ")[-1].split("=")[0]
     with pytest.raises(BenchError, match=rf"\b{key}\b"):
         host_bench.add_part("host", "hc138", "decoder", config)

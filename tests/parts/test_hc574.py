@@ -24,7 +24,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ledloc.bench import BenchError
+from ledloc.bench import BenchError, StrictModeViolation
 
 pytestmark = pytest.mark.emulator_only
 
@@ -222,7 +222,12 @@ def test_power_up_contents_depend_on_the_seed(new_latch):
 # -- set-up/hold: broken only by a D change in the cycle of a CP rising edge ------------------------
 @pytest.mark.parametrize("order", ["d-then-cp", "cp-then-d"])
 @pytest.mark.parametrize("bit", range(8))
-def test_d_change_in_the_cycle_of_a_cp_rising_edge_is_a_violation(latch, bit, order):
+def test_d_change_in_the_cycle_of_a_cp_rising_edge_is_a_violation(new_latch, bit, order):
+    with new_latch(strict=False) as latch:
+        same_cycle_violation(latch, bit, order)
+
+
+def same_cycle_violation(latch, bit, order):
     start(latch)
     latch.put(0x00)
     latch.settle()
@@ -234,6 +239,61 @@ def test_d_change_in_the_cycle_of_a_cp_rising_edge_is_a_violation(latch, bit, or
     latch.settle()
     assert latch.violations() - before == 1
     assert latch.log_lines(), f"the violation must be logged under '{latch.name}'"
+
+
+@pytest.mark.parametrize("order", ["d-then-cp", "cp-then-d"])
+def test_strict_mode_stops_the_bench_on_a_set_up_hold_violation(latch, order):
+    """The latched value is undefined on the chip: on the default, strict bench the run stops there,
+    naming the latch and the D pin, instead of going on with the model's choice."""
+    with pytest.raises(StrictModeViolation, match=r"part 'latch0' .*set-up/hold violation: D3 changed"):
+        same_cycle_violation(latch, 3, order)
+
+
+def test_a_clean_load_passes_strict_mode(latch):
+    start(latch)
+    latch.load(0x3C)
+    assert register(latch) == 0x3C and latch.violations() == 0
+
+
+# -- floating inputs: the pull resistor's level, else the last level ----------------------------------
+def test_a_floating_input_with_a_pull_resistor_reads_the_pull(new_latch):
+    """CP pulled HIGH (pull_cp=1) that floats while LOW is a rising edge: it loads D."""
+    with new_latch(config="pull_cp=1") as latch:
+        latch.drive("CP", 0)
+        latch.put(0xA5)
+        latch.settle()
+        latch.bench.irq_raise_floating(latch.pin("CP"))
+        latch.settle()
+        assert register(latch) == 0xA5
+        assert latch.log_lines() == [], "a pulled input floating is a defined level, nothing to report"
+
+
+def test_a_floating_input_without_a_pull_keeps_its_last_level(latch):
+    latch.drive("CP", 0)
+    latch.put(0x5A)
+    latch.settle()
+    latch.drive("CP", 1)
+    latch.settle()
+    latch.put(0xFF)
+    latch.drive("CP", 0)
+    latch.settle()
+    latch.bench.irq_raise_floating(latch.pin("CP"))
+    latch.settle()
+    assert register(latch) == 0x5A, "CP floating kept LOW: no edge, no load"
+    assert any("without a pull resistor" in line for line in latch.log_lines())
+
+
+def test_a_pulled_up_oe_floats_the_outputs_from_power_up(new_latch):
+    """OE pulled HIGH and never driven: the outputs are off from power-up on (the same rule)."""
+    with new_latch(config="pull_oe=1") as latch:
+        assert all(latch.q_floating())
+
+
+@pytest.mark.parametrize("config", ["pull_cp=2", "pull_cp=1 pull_cp=0", "pull_q0=1"])
+def test_a_bad_pull_is_refused_by_key(host_bench, config):
+    key = config.split(" ")[-1].split("=")[0]
+    with pytest.raises(BenchError, match=rf"\b{key}\b"):
+        host_bench.add_part("host", "hc574", "latch0", config)
 
 
 @pytest.mark.parametrize("side", ["before", "after"])
