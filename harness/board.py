@@ -171,6 +171,9 @@ def spec(*checks: Check, each: Check | None = None, key: str | None = None) -> A
 # ------------------------------------------------------------------------------------ sections
 
 PinMap = dict[str, str | tuple[str, ...]]
+PullMap = dict[str, str]  # signal -> "down" | "up": an external pull resistor on its net(s)
+PULLS = {"down": 0, "up": 1}  # a pull's level
+TIES = {"gnd": 0, "vcc": 1}   # an input tied to a rail, and its level
 
 
 @dataclass(frozen=True)
@@ -229,6 +232,7 @@ class Scanner(Controller):
     }
 
     uart_baud: int = spec(positive)
+    pulls: PullMap = spec()
 
 
 @dataclass(frozen=True)
@@ -273,6 +277,9 @@ class Matrix:
     decoder_address_bus_bits: tuple[int, ...] = spec(non_empty, distinct, each=in_range(0, LATCH_WIDTH - 1))
     decoder_phases: int = spec(positive)
     column_offsets: tuple[int, ...] = spec(non_empty, distinct, each=non_negative)
+    latch_oe: str = spec(one_of(*TIES))     # every 74HC574's OE (active low)
+    decoder_e1: str = spec(one_of(*TIES))   # 74HC138 E1, E2 (active low); E3 is a scanner pin
+    decoder_e2: str = spec(one_of(*TIES))
     latches: tuple[Latch, ...] = spec(non_empty, key="latch")
 
     def latch_columns(self, latch: int, phase: int) -> tuple[int, ...]:
@@ -509,6 +516,8 @@ def _convert(value: Any, hint: Any, key: str, f: dataclasses.Field[Any], cls: ty
         return value
     if hint == PinMap:
         return _convert_pins(value, key, cls.signals)
+    if hint == PullMap:
+        return _convert_pulls(value, key, cls.signals)
     (item_hint, _) = typing.get_args(hint)  # tuple[X, ...]
     if not isinstance(value, list):
         raise _Invalid(key, f"expected an array, got {_describe(value)}")
@@ -546,6 +555,17 @@ def _convert_pins(value: Any, key: str, signals: dict[str, Signal]) -> PinMap:
             raise _Invalid(_join(key, name), f"expected an array of pin names, got {_describe(pin)}")
         pins[name] = tuple(pin)
     return pins
+
+
+def _convert_pulls(value: Any, key: str, signals: dict[str, Signal]) -> PullMap:
+    if not isinstance(value, dict):
+        raise _Invalid(key, f"expected a table, got {_describe(value)}")
+    _reject_unknown_keys(value, signals, key)
+    for name, pull in value.items():
+        if pull not in PULLS:
+            allowed = ", ".join(map(repr, PULLS))
+            raise _Invalid(_join(key, name), f"expected one of {allowed}, got {_describe(pull)}")
+    return dict(value)
 
 
 def _describe(value: Any) -> str:

@@ -148,7 +148,7 @@ def _header_sections(board: Board, controller: Controller) -> Iterator[tuple[str
     role = controller.role
     identity = [("BOARD_REVISION", board.revision), ("BOARD_DESCRIPTION", board.description)]
     yield "[board]", ((name, _c_value(value)) for name, value in identity)
-    yield f"[{role}]", _flatten("BOARD", controller, skip=("pins",))
+    yield f"[{role}]", _flatten("BOARD", controller, skip=("pins", "pulls"))
     yield f"[{role}.pins]", _pin_defines(controller)
     # The robot decides light with its LDRs; the scanner holds each frame until they have settled.
     yield "[robot.ldr]", _flatten("BOARD_LDR", board.ldr)

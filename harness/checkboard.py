@@ -2,7 +2,8 @@
 
 Static (from the file and the chips' datasheets): the loader's rules (pin conflicts, pin capabilities
 such as ADC6/7 analog-only and the fixed SPI/UART pins); drive limits (each 74HC574 output and
-package, each column sink); the frame hold the LDR constants need against the scan budget.
+package, each column sink); a pull-down on the decoder's E3 (the floor dark while the scanner is in
+reset); the frame hold the LDR constants need against the scan budget.
 Emulated (the revision's own firmware, built from its file and run): the images fit the MCU's flash
 and RAM; the refresh ISR's measured cost against the phase period at the board's refresh rate.
 
@@ -50,6 +51,19 @@ def drive_findings(board: Board) -> list[Finding]:
                 f"{m.rows} LEDs x {m.led_current_ma:g} mA = {per_column:g} mA per column sink "
                 f"(column_sink_max_ma {m.column_sink_max_ma:g})"),
     ]
+
+
+def reset_findings(board: Board) -> list[Finding]:
+    """While the scanner is in reset its pins are tri-stated (ATmega328P §14.2.1, §10.2): a CMOS input
+    with no pull keeps its last level, so E3 left high keeps one column lit at 100 % duty through the
+    reset hold and the firmware's start-up. A pull-down on E3 switches the decoder off instead."""
+    pull = board.scanner.pulls.get("decoder_e3")
+    if pull == "down":
+        detail = '[scanner.pulls] decoder_e3 = "down": the floor goes dark while the scanner is in reset'
+    else:
+        detail = (f"[scanner.pulls] names {'a pull-up' if pull else 'no pull-down'} on decoder_e3: a scanner "
+                  "reset while E3 is high keeps one column lit at 100 % duty until the firmware drives E3")
+    return [Finding("decoder E3 pull-down", pull == "down", detail)]
 
 
 def timing_findings(board: Board) -> list[Finding]:
@@ -110,7 +124,7 @@ def check(path: str | Path) -> list[Finding]:
     except BoardError as exc:
         return [Finding("board file", False, str(exc).splitlines()[0])]
     findings = [Finding("board file", True, f"{board.revision}: loads (pins, capabilities, wiring)")]
-    findings += drive_findings(board) + timing_findings(board)
+    findings += drive_findings(board) + reset_findings(board) + timing_findings(board)
     try:
         images = build_firmware(board)
     except BuildError as exc:

@@ -10,7 +10,7 @@ number: every one comes from the board file.
 from __future__ import annotations
 
 from .bench import Bench
-from .board import Board
+from .board import PULLS, TIES, Board
 from .vcd import Signal
 
 DECODER = "decoder"
@@ -47,19 +47,32 @@ def matrix_map(board: Board) -> list[tuple[int, int]]:
     return nets  # type: ignore[return-value]
 
 
+def _pulls(board: Board, signal: str, inputs: list[str]) -> str:
+    """Part config words for the board file's pull resistor on a scanner signal's nets, which reach
+    these inputs of a part: "pull_cp=0" ..."""
+    pull = board.scanner.pulls.get(signal)
+    return " ".join(f"pull_{name.lower()}={PULLS[pull]}" for name in inputs) if pull else ""
+
+
 def wire_display(bench: Bench, board: Board, scanner: str = "scanner") -> None:
-    """Add the latches, the decoder and the matrix to the scanner board and wire them."""
+    """Add the latches, the decoder and the matrix to the scanner board and wire them; the inputs
+    that are no scanner pin are tied as [matrix] says, with the pull resistors of [scanner.pulls]."""
     m = board.matrix
     pins = board.scanner.pins
     bus = pins["bus"]
+    address = [f"A{a}" for a in range(len(m.decoder_address_bus_bits))]
     for k in range(len(m.latches)):
         latch = latch_name(k)
-        bench.add_part(scanner, "hc574", latch)
+        config = " ".join(filter(None, (_pulls(board, "bus", [f"D{bit}" for bit in range(len(bus))]),
+                                        _pulls(board, "latch_cp", ["CP"]))))
+        bench.add_part(scanner, "hc574", latch, config)
         for bit, pin in enumerate(bus):
             bench.connect(f"{scanner}.{pin}", f"{latch}.D{bit}")
         bench.connect(f"{scanner}.{pins['latch_cp'][k]}", f"{latch}.CP")
-        bench.irq_raise(f"{latch}.OE", 0)  # OE of every latch is tied low (board file, [matrix.latch])
-    bench.add_part(scanner, "hc138", DECODER, "e1=0 e2=0")  # E1, E2 tied low
+        bench.irq_raise(f"{latch}.OE", TIES[m.latch_oe])
+    config = " ".join(filter(None, (f"e1={TIES[m.decoder_e1]} e2={TIES[m.decoder_e2]}",
+                                    _pulls(board, "bus", address), _pulls(board, "decoder_e3", ["E3"]))))
+    bench.add_part(scanner, "hc138", DECODER, config)
     for a, bus_bit in enumerate(m.decoder_address_bus_bits):
         bench.connect(f"{scanner}.{bus[bus_bit]}", f"{DECODER}.A{a}")
     bench.connect(f"{scanner}.{pins['decoder_e3']}", f"{DECODER}.E3")

@@ -370,6 +370,14 @@ MALFORMED = [
         id="sensor-ring",
     ),
     pytest.param(set_key("board", "revision", '"rev a"'), "board.revision", "must be letters", id="revision"),
+    pytest.param(set_key("scanner.pulls", "decoder_e3", '"down-10k"'), "scanner.pulls.decoder_e3",
+                 "expected one of 'down', 'up', got a string ('down-10k')", id="pull-value"),
+    pytest.param(set_key("scanner.pulls", "decoder_e3", '"down"\ndecoder_e4 = "down"'),
+                 "scanner.pulls.decoder_e4", "did you mean 'decoder_e3'?", id="pull-signal"),
+    pytest.param(set_key("matrix", "latch_oe", '"PD2"'), "matrix.latch_oe",
+                 "must be one of 'gnd', 'vcc', got 'PD2'", id="latch-oe"),
+    pytest.param(drop_key("matrix", "decoder_e2"), "matrix.decoder_e2", "missing required key",
+                 id="decoder-e2"),
 ]
 
 

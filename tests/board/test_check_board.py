@@ -30,8 +30,8 @@ def test_the_revisions_pass(revision: str) -> None:
     done = check_board(BOARDS / f"{revision}.toml")
     assert done.returncode == 0, done.stdout + done.stderr
     assert "FAIL" not in done.stdout
-    for check in ("latch package current", "frame hold vs scan budget", "scanner flash",
-                  "refresh ISR vs phase period"):
+    for check in ("latch package current", "decoder E3 pull-down", "frame hold vs scan budget",
+                  "scanner flash", "refresh ISR vs phase period"):
         assert re.search(rf"^ok\s+{check}", done.stdout, re.M), check
 
 
@@ -48,6 +48,9 @@ BROKEN = {
     "led-current-per-output": (("led_current_ma = 8.0", "led_current_ma = 40.0"), "latch output current"),
     # an LDR this slow needs frames held longer than the scan budget allows
     "ldr-too-slow": (("tau_decay_ms = 30.0", "tau_decay_ms = 150.0"), "frame hold vs scan budget"),
+    # no pull-down on E3: a scanner reset while it is high keeps a column lit
+    "e3-pulled-up": (('decoder_e3 = "down"', 'decoder_e3 = "up"'), "decoder E3 pull-down"),
+    "e3-no-pull": (('decoder_e3 = "down"', '# no pull on E3'), "decoder E3 pull-down"),
     # the scanner image on an ATmega168: 28 KB of code in 16 KB of flash
     "image-too-big": (('[scanner]\nmcu = "atmega328p"', '[scanner]\nmcu = "atmega168"'), "overflowed"),
 }
