@@ -131,6 +131,8 @@ class Bench:
         roles = {c.role: c for c in board.controllers}
         specs = []
         for role, elf in images.items():
+            if role not in roles:
+                raise BenchError(f"no slot '{role}' on a {board.revision} bench (slots: {', '.join(roles)})")
             mcu_board = roles[role]
             vcc = mcu_board.vcc_mv
             specs.append(BoardImage(

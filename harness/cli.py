@@ -14,6 +14,10 @@
   ledloc identify [--board REV] [--port DEVICE]   ask the scanner who it is (emulated unless --port)
   ledloc emulate  [--board REV] [--fast]          serve the emulated scanner's UART on a pty
 
+localize, trace, identify and emulate take --image ROLE=FILE (repeatable): any ELF or Intel HEX file
+for the board's MCU in the scanner or robot slot instead of the project's build, ROLE=none for a
+bench without that board (docs/own-firmware.md).
+
 Exits non-zero with a one-line reason on bad options, a missing serial port, a firmware that does
 not match the board file, or a scanner that does not answer; `localize` exits 2 when a fix ran but
 did not localize the robot (the report says why), and 2 on a malformed fault plan file (the reason
@@ -32,6 +36,7 @@ import select
 import signal
 import stat
 import sys
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -42,7 +47,7 @@ from .board import Board, BoardError, load_board
 from .build import BuildError
 from .client import ProtocolError, ReplyTimeout, ScannerClient
 from .locate import DEFAULT_STRATEGY, ESTIMATORS, ROBOT_RECOVERIES_MAX, STRATEGIES, locate
-from .rig import emulated_bench, emulated_scanner, scanner_client
+from .rig import BOOT_TIME_S, NO_IMAGE, bench_images, emulated_bench, scanner_client
 from .serial_port import PortUnavailable, open_real_port
 
 if TYPE_CHECKING:
@@ -91,8 +96,24 @@ def scanner_session(args: argparse.Namespace,
         with port:
             yield ScannerClient(port, reply_timeout=timeout), None
         return
-    with emulated_bench(board, seed=args.seed) as bench:
+    with emulated_bench(board, bench_images_of(args, board), seed=args.seed) as bench:
         yield scanner_client(bench, board), bench
+
+
+def bench_images_of(args: argparse.Namespace, board: Board) -> dict[str, Path]:
+    """The bench's images: the board's own build, but each --image ROLE=FILE (ROLE=none: no board)."""
+    overrides: dict[str, Path | None] = {}
+    for item in args.image or []:
+        role, sep, file = item.partition("=")
+        if not sep or not role or not file:
+            raise CliError(f"--image {item}: expected ROLE=FILE (an ELF or Intel HEX file) or "
+                           f"ROLE={NO_IMAGE}")
+        if role in overrides:
+            raise CliError(f"--image {role}=... given twice")
+        if file != NO_IMAGE and not Path(file).is_file():
+            raise CliError(f"--image {item}: no such file")
+        overrides[role] = None if file == NO_IMAGE else Path(file)
+    return bench_images(board, overrides)
 
 
 def where(args: argparse.Namespace, board: Board) -> str:
@@ -212,9 +233,14 @@ def cmd_trace(args: argparse.Namespace) -> int:
         pose = parse_pose(args.pose) if args.pose else default_pose(board)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    with emulated_scanner(board, seed=args.seed) as (bench, client):
-        bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
+    with emulated_bench(board, bench_images_of(args, board), seed=args.seed, boot=False) as bench:
+        # recorded from power-up on, so that the drivers' set-up (the radio's registers) is in it
         with recording(bench, board, args.vcd, args.radio_log) as rec:
+            bench.run_for(BOOT_TIME_S)
+            client = scanner_client(bench, board)
+            client.wait_ready()
+            if "robot" in bench.boards:
+                bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
             start = bench.now
             fix = locate(client, board, args.strategy, args.estimator, trace=True)
             elapsed = bench.now - start
@@ -367,7 +393,7 @@ def cmd_emulate(args: argparse.Namespace) -> int:
     for signum in STOP_SIGNALS:
         signal.signal(signum, on_signal)
     channel = ControlChannel(STDIN_FD)
-    with emulated_bench(board, seed=args.seed) as bench:
+    with emulated_bench(board, bench_images_of(args, board), seed=args.seed) as bench:
         path = bench.open_pty("scanner")
         print(f"scanner UART on {path} ({board.scanner.uart_baud} 8N1); Ctrl-C stops", flush=True)
         if args.gdb:
@@ -417,6 +443,9 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--board", default="rev-a", help="board revision or board file (default rev-a)")
         p.add_argument("--seed", type=int, help=f"seed of the emulated bench (default {DEFAULT_SEED}"
                        + ("; with --faults, the plan's, and no other)" if plan else ")"))
+        p.add_argument("--image", action="append", metavar="ROLE=FILE",
+                       help="run this ELF or Intel HEX file in slot ROLE (scanner, robot) instead of the "
+                            f"project's build; ROLE={NO_IMAGE} leaves the slot empty (repeatable)")
 
     p = sub.add_parser("localize", help="the main job: fix the robot's pose and report it")
     common(p, plan=True)
@@ -509,6 +538,11 @@ _FAILURES: tuple[type[Exception], ...] = (CliError, BoardError, BuildError, Benc
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     func: Callable[[argparse.Namespace], int] = args.func
+
+    def one_line(message: Warning | str, *_: object, **__: object) -> None:  # e.g. an image without tags
+        print(f"ledloc {args.command}: warning: {message}", file=sys.stderr)
+
+    warnings.showwarning = one_line  # type: ignore[assignment]
     try:
         return func(args)
     except _FAILURES as exc:

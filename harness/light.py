@@ -96,13 +96,15 @@ class Light:
 
     # -- wiring ----------------------------------------------------------------------------------
     def wire(self, board: Board, robot: str = ROBOT, matrix: str = MATRIX, part: str = LDR_PART,
-             latency_ns: int | None = None) -> None:
+             latency_ns: int | None = None, linked: bool = True) -> None:
         """Put the ``ldr`` part on the robot board, configured from the board file, and link the
         matrix part (on the scanner, see ledloc.wiring) to it with latency_ns (default: the bench's
-        lockstep quantum, the least a cross-board link may have)."""
+        lockstep quantum, the least a cross-board link may have); linked=False: no matrix (the robot
+        alone on the bench), only the ambient light reaches the LDRs."""
         self._bench.add_part(robot, "ldr", part, ldr_config(board))
         latency = self._bench.quantum_ns if latency_ns is None else latency_ns
-        self._check(self._lib.lle_light_link(self._h, matrix.encode(), part.encode(), latency))
+        if linked:
+            self._check(self._lib.lle_light_link(self._h, matrix.encode(), part.encode(), latency))
         self.part = part
         self.board = board
         self._pose = (0.0, 0.0, 0.0)

@@ -1,15 +1,15 @@
-"""The emulated bench as the board file describes it: both boards' firmware, built if stale, with
-the display chips wired to the scanner, booted. One place, used by the pytest plugin, the CLI and
-the benchmarks.
+"""The emulated bench as the board file describes it: both boards' firmware (built if stale, or any
+image the user brings, or one board alone), with the display chips wired to the scanner, booted. One
+place, used by the pytest plugin, the CLI and the benchmarks.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from .bench import Bench
+from .bench import Bench, BenchError
 from .board import Board
 from .build import build_emulator, build_firmware
 from .client import ScannerClient
@@ -17,19 +17,47 @@ from .serial_port import EmulatedSerial
 from .wiring import wire_display, wire_radios
 
 BOOT_TIME_S = 0.005  # the firmware's start-up (clock, UART, pins) takes well under this
+NO_IMAGE = "none"    # `--image robot=none`: leave the slot empty (a one-board bench)
+
+
+def bench_images(board: Board, overrides: dict[str, Path | None] | None = None) -> dict[str, Path]:
+    """role -> image for a bench: the board's own build, but where `overrides` names an image (an
+    ELF or an Intel HEX file, any origin) or None (the slot stays empty)."""
+    overrides = overrides or {}
+    roles = [c.role for c in board.controllers]
+    unknown = sorted(set(overrides) - set(roles))
+    if unknown:
+        raise BenchError(f"no slot {', '.join(map(repr, unknown))} on the bench (slots: {', '.join(roles)})")
+    own = [role for role in roles if role not in overrides]
+    built = {}
+    if own:
+        build_emulator()
+        built = build_firmware(board)
+    images = {role: overrides.get(role, built.get(role)) for role in roles}
+    chosen = {role: Path(image) for role, image in images.items() if image is not None}
+    if not chosen:
+        raise BenchError("every slot is empty: a bench needs at least one board")
+    return chosen
 
 
 def make_bench(board: Board, images: dict[str, Path] | None = None, seed: int = 0, boot: bool = True,
-               **kwargs: object) -> Bench:
-    """A bench for the board; images (role -> ELF) default to the board's own build."""
+               before_boot: Callable[[Bench], None] | None = None, **kwargs: object) -> Bench:
+    """A bench for the board; images (role -> ELF or HEX) default to the board's own build. A role
+    left out of `images` is not on the bench: the scanner alone has the display and a radio that
+    talks to nobody, the robot alone its LDRs (lit by nothing but ambient light) and its radio.
+    `before_boot(bench)` runs once everything is wired, before the first instruction: the place to
+    attach watches and VCD recorders that must see the firmware's start-up."""
     if images is None:
-        build_emulator()
-        images = build_firmware(board)
+        images = bench_images(board)
     bench = Bench.for_board(board, images, seed=seed, **kwargs)
     try:
-        wire_display(bench, board)
+        if "scanner" in bench.boards:
+            wire_display(bench, board)
         wire_radios(bench, board)
-        bench.light.wire(board)  # the robot's LDRs under the scanner's matrix (ledloc.light)
+        if "robot" in bench.boards:  # the robot's LDRs, under the scanner's matrix if there is one
+            bench.light.wire(board, linked="scanner" in bench.boards)
+        if before_boot is not None:
+            before_boot(bench)
         if boot:
             bench.run_for(BOOT_TIME_S)
     except BaseException:
@@ -53,10 +81,10 @@ def scanner_client(bench: Bench, board: Board) -> ScannerClient:
 
 
 @contextmanager
-def emulated_scanner(board: Board, images: dict[str, Path] | None = None,
-                     seed: int = 0) -> Iterator[tuple[Bench, ScannerClient]]:
+def emulated_scanner(board: Board, images: dict[str, Path] | None = None, seed: int = 0,
+                     **kwargs: object) -> Iterator[tuple[Bench, ScannerClient]]:
     """A booted bench and its scanner client, ready: the scanner has answered ID."""
-    with emulated_bench(board, images, seed) as bench:
+    with emulated_bench(board, images, seed, **kwargs) as bench:
         client = scanner_client(bench, board)
         client.wait_ready()
         yield bench, client

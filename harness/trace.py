@@ -35,7 +35,8 @@ def recording(bench: Bench, board: Board, vcd: Path, radio_log: Path) -> Iterato
     """Record everything from now until the block ends, then write both files."""
     for path in (vcd, radio_log):
         path.parent.mkdir(parents=True, exist_ok=True)
-    signals = display_signals(board) + radio_signals(board)
+    roles = tuple(bench.boards)
+    signals = (display_signals(board) if "scanner" in roles else []) + radio_signals(board, roles)
     recorder = VcdRecorder(bench, signals)
     bus = AirBus(bench)
     result = Recording(vcd, radio_log, signals=len(signals))

@@ -109,6 +109,8 @@ def wire_radios(bench: Bench, board: Board) -> None:
     pins), CSN and CE from the board's pins, the IRQ line to the pin the board file names."""
     controllers = {c.role: c for c in board.controllers}
     for role, radio in RADIO_OF.items():
+        if role not in bench.boards:  # a one-board bench: the other radio is absent
+            continue
         pins = controllers[role].pins
         bench.add_part(role, "nrf24", radio)
         bench.connect(f"{role}.SPI_OUTPUT", f"{radio}.SPI_IN")
@@ -123,11 +125,11 @@ def wire_radios(bench: Bench, board: Board) -> None:
 RADIO_PIN_SIGNALS = ("radio_csn", "radio_ce", "spi_sck", "spi_mosi", "spi_miso", "radio_irq")
 
 
-def radio_signals(board: Board) -> list[Signal]:
-    """What a radio VCD shows, per board: the nRF24L01+ pins the board file names (CSN, CE, SCK,
-    MOSI, MISO, IRQ) and the SPI bytes each way (simavr's SPI IRQs carry one byte per transfer)."""
+def radio_signals(board: Board, roles: tuple[str, ...] = ("scanner", "robot")) -> list[Signal]:
+    """What a radio VCD shows, per board of `roles`: the nRF24L01+ pins the board file names (CSN, CE,
+    SCK, MOSI, MISO, IRQ) and the SPI bytes each way (simavr's SPI IRQs carry one byte per transfer)."""
     signals = []
-    for c in board.controllers:
+    for c in (c for c in board.controllers if c.role in roles):
         for pin in RADIO_PIN_SIGNALS:
             if pin in c.pins:
                 signals.append(Signal(f"{c.role}_{pin}", (f"{c.role}.{c.pins[pin]}",)))

@@ -19,6 +19,7 @@ from matplotlib import colormaps
 from matplotlib.colors import to_hex
 
 from ledloc.board import Board
+from ledloc.build import build_firmware
 from ledloc.canbus import ACK_BIT
 from ledloc.faults import LatchStuck
 from ledloc.floorplot import ESTIMATE_COLOUR, TRUE_COLOUR
@@ -28,6 +29,7 @@ from ledloc.oracle import Reference, accuracy_bound
 from ledloc.paths import REPO_ROOT
 from ledloc.reference.faults import led_effect, sure_seers
 from ledloc.reference.geometry import Scene
+from ledloc.rig import BOOT_TIME_S
 from ledloc.vcd import read_vcd
 from ledloc.wiring import LATCH_BITS
 
@@ -403,3 +405,41 @@ def test_a_busy_serial_port_is_refused_as_busy() -> None:
     finally:
         os.close(master)
         os.close(slave)
+
+
+# ------------------------------------------------------------------------------------ --image
+
+
+@pytest.mark.emulator_only
+def test_identify_runs_a_foreign_image_with_one_warning_line(board: Board) -> None:
+    """The scanner's build as Intel HEX in the scanner slot, no robot: it answers, and the missing
+    tags are said in one line on stderr."""
+    hex_file = build_firmware(board)["scanner"].with_suffix(".hex")
+    done = ledloc("identify", "--board", str(board.path), "--image", f"scanner={hex_file}",
+                  "--image", "robot=none")
+    assert done.returncode == 0, done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("ledloc identify: warning: board 'scanner'") and "Intel HEX" in lines[0]
+
+
+@pytest.mark.emulator_only
+def test_trace_records_from_power_up(board: Board, tmp_path: Path) -> None:
+    """The VCD starts before the first instruction: the scanner driver's radio set-up is in it."""
+    vcd, log = tmp_path / "fix.vcd", tmp_path / "fix.asc"
+    done = ledloc("trace", "--board", str(board.path), "--vcd", str(vcd), "--radio-log", str(log))
+    assert done.returncode == 0, done.stderr
+    _, changes = read_vcd(vcd)
+    first_csn = changes["scanner_radio_csn"][0][0]
+    assert first_csn < BOOT_TIME_S * 1e9, first_csn
+
+
+@pytest.mark.parametrize(("image", "named"), [
+    ("scanner", "expected ROLE=FILE"),
+    ("scanner=/no/such.elf", "no such file"),
+    ("printer=none", "no slot 'printer'"),
+])
+def test_a_bad_image_option_is_refused_in_one_line(image: str, named: str) -> None:
+    done = ledloc("identify", "--image", image)
+    assert done.returncode == 1
+    assert len(done.stderr.splitlines()) == 1 and named in done.stderr, done.stderr
