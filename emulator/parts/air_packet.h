@@ -30,10 +30,15 @@ typedef struct lle_air_packet {
 } lle_air_packet_t;
 
 /* A radio part's way onto the air: transmit() puts a packet on the air at the radio's present
- * (its board's avr->cycle); the air delivers it to every listening radio airtime_ns later. */
+ * (its board's avr->cycle); the air delivers it to every listening radio airtime_ns later. carrier()
+ * says that the radio sends an unmodulated carrier on `channel` from now on (-1: it stopped);
+ * sense() whether another radio's packet or carrier was on `channel` at some time in [from_ns, to_ns]
+ * (every radio on the bench is in range: the air has no path loss). */
 typedef struct lle_air_port {
 	void *ctx;
 	void (*transmit)(void *ctx, const lle_air_packet_t *packet, uint64_t airtime_ns);
+	void (*carrier)(void *ctx, int channel);
+	int (*sense)(void *ctx, uint8_t channel, uint64_t from_ns, uint64_t to_ns);
 } lle_air_port_t;
 
 #endif

@@ -90,16 +90,41 @@
  * PCF's PID); a receiver listening by the end of the preamble catches the packet (this absorbs the
  * cycle rounding between boards where two turnarounds meet).
  *
- * Not modelled, reported loudly through env->log (and `failed` set in strict mode): RPD (reads 0; a
- * read before RX mode was ever used gives the exact reset value and is not reported),
- * CONT_WAVE and PLL_LOCK test modes, the reserved RF_DR 11 setting, an illegal SETUP_AW 00 or
- * RX_PW > 32, writes to reserved or read-only registers and to reserved bits, reads past a register
- * or payload, commands without the FEATURE bit they need, unknown commands, partial bytes on the
- * pins, both SPI interfaces in one command, SPI during power-on reset, a full TX FIFO written, an
- * empty RX FIFO read, FLUSH_RX while an ACK is being sent, REUSE_TX_PL during a transmission or
- * with nothing to reuse, FLUSH_TX under a transmission, an ACK payload without dynamic payload
- * length, an ACK that arrives after the PTX's ARD closed its window (ARD too short). Output power
- * (RF_PWR) and LNA gain are accepted silently: the air has no range model.
+ * Received power detector (§6.4). RPD is 1 when power above -64 dBm is on the channel the radio
+ * receives on; the air has no path loss, so any other radio's packet (as the air traces it, muted
+ * senders excepted) or constant carrier on that channel counts: radios on one bench are centimetres
+ * apart (0 dBm less ~40 dB at a metre is well above -64 dBm). "The RPD can be read out at any time
+ * while nRF24L01+ is in receive mode": it is 1 if such power was on the channel in the last
+ * Tdelay_AGC = 40 µs of the receive period; "the RPD status is latched when a valid packet is
+ * received" (address and CRC) and "at the end of a receive period" (CE low, PRIM_RX cleared, power
+ * down): outside receive mode it reads the latched value. The datasheet calls it correct only after
+ * Tstby2a + Tdelay_AGC = 170 µs in RX; earlier reads follow the same rule (channel scanners such as
+ * RF24's read it after 128 µs, and find carriers on real chips). Reset value 0.
+ *
+ * Constant carrier (Appendix C, "Constant carrier wave output for testing"): with RF_SETUP.CONT_WAVE
+ * (and PLL_LOCK) set, PWR_UP = 1, PRIM_RX = 0 and CE high the radio sends an unmodulated carrier on
+ * RF_CH, which other radios' RPD sees. Packets sent meanwhile are modelled as without it.
+ *
+ * Beyond the datasheet, as real chips do it, said once in the log (counted) but no failure:
+ *   - SETUP_AW = 00, "illegal" in Table 28: real chips use 2-byte addresses (the promiscuous-sniffing
+ *     trick published by Travis Goodspeed in 2011, and RF24's channel scanner, rely on it); so does
+ *     the model;
+ *   - R_RX_PAYLOAD reading fewer bytes than the payload: "payload is deleted from FIFO after it is
+ *     read" (Table 20), whatever was clocked: the rest is lost;
+ *   - R_RX_PAYLOAD reading more bytes than the payload (drivers that read their buffer's size with
+ *     dynamic payload length do): the payload is read and deleted; the extra bytes are undefined
+ *     on the chip, the model gives 0x00.
+ *
+ * Not modelled, reported loudly through env->log (and `failed` set in strict mode): the reserved
+ * RF_DR 11 setting, RX_PW > 32, writes to reserved or read-only registers and to reserved bits,
+ * reads past a register, PLL_LOCK without CONT_WAVE, commands without the FEATURE bit they need,
+ * unknown commands, partial bytes on the pins, both SPI interfaces in one command, SPI during
+ * power-on reset, a full TX FIFO written, an empty RX FIFO read (R_RX_PAYLOAD, and R_RX_PL_WID,
+ * which reads 0: the datasheet defines both only for the payload on top of the FIFO), FLUSH_RX while
+ * an ACK is being sent, REUSE_TX_PL during a transmission or with nothing to reuse, FLUSH_TX under a
+ * transmission, an ACK payload without dynamic payload length, an ACK that arrives after the PTX's
+ * ARD closed its window (ARD too short). Output power (RF_PWR) and LNA gain are accepted silently:
+ * the air has no range model.
  */
 #include "nrf24.h"
 
@@ -149,10 +174,9 @@ enum {
 #define STATUS_RX_P_NO_EMPTY 7u  /* 111: RX FIFO empty */
 #define STATUS_TX_FULL (1u << 0)
 #define STATUS_RESERVED (1u << 7)
-/* SETUP_AW: AW 1:0, 01/10/11 -> 3/4/5 bytes, 00 illegal */
+/* SETUP_AW: AW 1:0, 01/10/11 -> 3/4/5 bytes; 00 "illegal", 2 bytes on real chips */
 #define SETUP_AW_MASK 0x03u
 #define SETUP_AW_ILLEGAL 0u
-#define SETUP_AW_3_BYTES 1u      /* what the model uses for the illegal 00 (reported) */
 #define SETUP_AW_OFFSET 2u       /* width = AW + 2 */
 /* SETUP_RETR: ARD 7:4 (250 µs * (ARD + 1), end of a packet to the start of its retransmission), ARC 3:0 */
 #define SETUP_RETR_ARD_SHIFT 4
@@ -246,6 +270,7 @@ static const reg_info_t REGS[NRF24_REG_COUNT] = {
 #define NRF24_TPOR_US (NRF24_TPOR_NS / NS_PER_US)
 #define NRF24_TPD2STBY_NS (1500ull * NS_PER_US) /* power down -> standby-I: 1.5 ms */
 #define NRF24_TSTBY2A_NS (130ull * NS_PER_US)   /* standby -> TX/RX, and the TX <-> RX turnarounds */
+#define NRF24_TDELAY_AGC_NS (40ull * NS_PER_US)  /* §6.4: RPD settles this long after RX begins */
 #define NRF24_ARD_STEP_NS (250ull * NS_PER_US)  /* ARD: 250 µs * (ARD + 1) */
 #define AIR_PREAMBLE_BYTES 1u                   /* §7.3.1 */
 #define AIR_PCF_BITS 9u                         /* §7.3.3: 6-bit length, 2-bit PID, NO_ACK */
@@ -281,7 +306,8 @@ typedef enum {
 	NOTE_RESERVED_REGISTER,
 	NOTE_RESERVED_BITS,
 	NOTE_READ_ONLY,
-	NOTE_RPD,
+	NOTE_SHORT_ADDRESS,
+	NOTE_PAYLOAD_READ,
 	NOTE_TEST_MODE,
 	NOTE_ILLEGAL_VALUE,
 	NOTE_LENGTH,
@@ -312,6 +338,8 @@ static const char *const STATE_NAMES[NRF24_STATE_COUNT] = {
 };
 
 static void nrf24_evaluate(nrf24_t *r, uint64_t t);
+static bool nrf24_rpd(nrf24_t *r, uint64_t t);
+static void nrf24_update_carrier(nrf24_t *r);
 static avr_cycle_count_t nrf24_timer(avr_t *avr, avr_cycle_count_t when, void *param);
 
 /* --- reports ---------------------------------------------------------------------------------- */
@@ -326,11 +354,32 @@ static void nrf24_say(nrf24_t *r, const char *text)
 
 static void nrf24_note(nrf24_t *r, nrf24_note_t kind, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 
+static void nrf24_report(nrf24_t *r, nrf24_note_t kind, bool fails, const char *fmt, va_list ap);
+
 /* Unmodelled or undefined use: logged loudly, counted, and a failure in strict mode. */
 static void nrf24_note(nrf24_t *r, nrf24_note_t kind, const char *fmt, ...)
 {
+	va_list ap;
+	va_start(ap, fmt);
+	nrf24_report(r, kind, true, fmt, ap);
+	va_end(ap);
+}
+
+static void nrf24_tell(nrf24_t *r, nrf24_note_t kind, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
+/* Use beyond the datasheet that the model follows as real chips do: logged and counted, no failure. */
+static void nrf24_tell(nrf24_t *r, nrf24_note_t kind, const char *fmt, ...)
+{
+	va_list ap;
+	va_start(ap, fmt);
+	nrf24_report(r, kind, false, fmt, ap);
+	va_end(ap);
+}
+
+static void nrf24_report(nrf24_t *r, nrf24_note_t kind, bool fails, const char *fmt, va_list ap)
+{
 	r->reports++;
-	if (r->strict)
+	if (r->strict && fails)
 		r->failed = true;
 	uint16_t seen = r->note_count[kind];
 	if (seen < UINT16_MAX)
@@ -338,10 +387,7 @@ static void nrf24_note(nrf24_t *r, nrf24_note_t kind, const char *fmt, ...)
 	if (seen >= NRF24_NOTE_REPEAT)
 		return;
 	char text[NRF24_LOG_LEN];
-	va_list ap;
-	va_start(ap, fmt);
 	int n = vsnprintf(text, sizeof(text), fmt, ap);
-	va_end(ap);
 	if (seen + 1 == NRF24_NOTE_REPEAT && n >= 0 && (size_t)n < sizeof(text))
 		snprintf(text + n, sizeof(text) - (size_t)n, " (further reports of this kind are only counted)");
 	nrf24_say(r, text);
@@ -387,8 +433,7 @@ static bool cfg(const nrf24_t *r, uint8_t bit)
 
 static uint8_t nrf24_aw(const nrf24_t *r)
 {
-	uint8_t aw = r->reg[NRF24_SETUP_AW] & SETUP_AW_MASK;
-	return (uint8_t)((aw == SETUP_AW_ILLEGAL ? SETUP_AW_3_BYTES : aw) + SETUP_AW_OFFSET);
+	return (uint8_t)((r->reg[NRF24_SETUP_AW] & SETUP_AW_MASK) + SETUP_AW_OFFSET);
 }
 
 static uint8_t nrf24_crc_bytes(const nrf24_t *r)
@@ -709,7 +754,6 @@ static avr_cycle_count_t nrf24_timer(avr_t *avr, avr_cycle_count_t when, void *p
 	case NRF24_RX_SETTLING:
 		r->state = NRF24_RX;
 		r->rx_since_ns = t;
-		r->rx_used = true;
 		break;
 	case NRF24_TX_SETTLING:
 		nrf24_transmit(r, t);
@@ -742,6 +786,7 @@ static avr_cycle_count_t nrf24_timer(avr_t *avr, avr_cycle_count_t when, void *p
 			r->state = NRF24_ACK_RETURN;
 			nrf24_schedule(r, t + NRF24_TSTBY2A_NS);
 		} else {
+			r->rpd = nrf24_rpd(r, t); /* the receive period ends */
 			r->state = NRF24_STANDBY_I;
 			nrf24_evaluate(r, t);
 		}
@@ -757,11 +802,69 @@ static avr_cycle_count_t nrf24_timer(avr_t *avr, avr_cycle_count_t when, void *p
 	return 0;
 }
 
+/* A PRX receive period: from RX requested (settling) to CE low, PRIM_RX cleared or power-down,
+ * through the turnarounds of the ACKs it sends. */
+static bool nrf24_receiving(const nrf24_t *r)
+{
+	switch (r->state) {
+	case NRF24_RX_SETTLING:
+	case NRF24_RX:
+	case NRF24_ACK_SETTLING:
+	case NRF24_ACK_TX:
+	case NRF24_ACK_RETURN:
+		return true;
+	default:
+		return false;
+	}
+}
+
+/* RPD at time t (§6.4, see the top of the file): in a receive period, a valid packet in it or power on
+ * the channel within the last Tdelay_AGC; else the value latched when the last one ended. */
+static bool nrf24_rpd(nrf24_t *r, uint64_t t)
+{
+	if (!nrf24_receiving(r))
+		return r->rpd;
+	uint64_t from = t > NRF24_TDELAY_AGC_NS ? t - NRF24_TDELAY_AGC_NS : 0;
+	if (from < r->listen_from_ns)
+		from = r->listen_from_ns;
+	return r->rpd_packet ||
+	       (r->air.sense && r->air.sense(r->air.ctx, r->reg[NRF24_RF_CH], from, t));
+}
+
+/* Appendix C: CONT_WAVE, powered, PRIM_RX = 0 and CE high send a constant carrier on RF_CH. */
+static void nrf24_update_carrier(nrf24_t *r)
+{
+	bool on = (r->reg[NRF24_RF_SETUP] & RF_SETUP_CONT_WAVE) && cfg(r, CONFIG_PWR_UP) && !cfg(r, CONFIG_PRIM_RX) &&
+	          r->ce && r->state != NRF24_START_UP && r->state != NRF24_POWER_DOWN;
+	int channel = on ? r->reg[NRF24_RF_CH] : -1;
+	if (channel != r->carrier_channel && r->air.carrier)
+		r->air.carrier(r->air.ctx, channel);
+	r->carrier_channel = channel;
+}
+
+static void nrf24_evaluate_mode(nrf24_t *r, uint64_t t);
+
+/* After anything that may change the mode: the mode's transitions, then what follows from a receive
+ * period starting or ending (RPD) and from the carrier test mode. */
+static void nrf24_evaluate(nrf24_t *r, uint64_t t)
+{
+	bool was_receiving = nrf24_receiving(r);
+	bool rpd = nrf24_rpd(r, t);
+	nrf24_evaluate_mode(r, t);
+	if (was_receiving && !nrf24_receiving(r))
+		r->rpd = rpd; /* latched at the end of the receive period */
+	if (!was_receiving && nrf24_receiving(r)) {
+		r->listen_from_ns = t;
+		r->rpd_packet = false;
+	}
+	nrf24_update_carrier(r);
+}
+
 /*
  * Level-driven transitions (§6.1, Table 15) after anything that may change the mode: CE, CONFIG,
  * a payload written, the end of a transaction. Transactions in progress run to their end.
  */
-static void nrf24_evaluate(nrf24_t *r, uint64_t t)
+static void nrf24_evaluate_mode(nrf24_t *r, uint64_t t)
 {
 	if (!cfg(r, CONFIG_PWR_UP)) {
 		if (r->state != NRF24_POWER_DOWN) {
@@ -892,6 +995,7 @@ static void nrf24_prx_receive(nrf24_t *r, const lle_air_packet_t *p, uint64_t t)
 		r->packets_dropped++;
 		return;
 	}
+	r->rpd_packet = true; /* a valid packet latches RPD (§6.4) */
 	bool auto_ack = (r->reg[NRF24_EN_AA] & PIPE_BIT(pipe)) != 0;
 	uint16_t crc = packet_crc(p);
 	bool duplicate = auto_ack && r->last_valid[pipe] && r->last_pid[pipe] == p->pid && r->last_crc[pipe] == crc;
@@ -964,10 +1068,8 @@ static uint8_t nrf24_read_register(nrf24_t *r, uint8_t addr, uint8_t *out)
 	case NRF24_FIFO_STATUS:
 		out[0] = nrf24_fifo_status(r);
 		break;
-	case NRF24_RPD: /* 0 until RX mode has been used: the reset value, exact */
-		if (r->rx_used)
-			nrf24_note(r, NOTE_RPD, "RPD (received power detector) is not modelled: reads 0");
-		out[0] = 0;
+	case NRF24_RPD:
+		out[0] = nrf24_rpd(r, nrf24_now_ns(r));
 		break;
 	default:
 		out[0] = r->reg[addr];
@@ -986,18 +1088,19 @@ static void nrf24_register_written(nrf24_t *r, uint8_t addr, uint8_t v)
 		break;
 	case NRF24_SETUP_AW:
 		if ((v & SETUP_AW_MASK) == SETUP_AW_ILLEGAL)
-			nrf24_note(r, NOTE_ILLEGAL_VALUE, "SETUP_AW = 00 is illegal: the model uses 3-byte addresses");
+			nrf24_tell(r, NOTE_SHORT_ADDRESS, "SETUP_AW = 00, illegal in the datasheet: 2-byte addresses, as on "
+			           "real chips");
 		break;
 	case NRF24_RF_CH: /* PLOS_CNT is reset by writing RF_CH */
 		r->reg[NRF24_OBSERVE_TX] &= OBSERVE_CNT_MASK;
+		nrf24_update_carrier(r);
 		break;
 	case NRF24_RF_SETUP:
-		if (v & RF_SETUP_CONT_WAVE)
-			nrf24_note(r, NOTE_TEST_MODE, "RF_SETUP.CONT_WAVE (constant carrier test) is not modelled");
-		if (v & RF_SETUP_PLL_LOCK)
-			nrf24_note(r, NOTE_TEST_MODE, "RF_SETUP.PLL_LOCK (forced PLL lock, test only) is not modelled");
+		if ((v & RF_SETUP_PLL_LOCK) && !(v & RF_SETUP_CONT_WAVE))
+			nrf24_note(r, NOTE_TEST_MODE, "RF_SETUP.PLL_LOCK without CONT_WAVE (forced PLL lock) is not modelled");
 		if ((v & RF_SETUP_RF_DR_LOW) && (v & RF_SETUP_RF_DR_HIGH))
 			nrf24_note(r, NOTE_ILLEGAL_VALUE, "RF_SETUP data rate 11 is reserved: the model uses 250 kbps");
+		nrf24_update_carrier(r);
 		break;
 	default:
 		if (addr >= NRF24_RX_PW_P0 && addr < NRF24_RX_PW_P0 + NRF24_PIPES && v > NRF24_PAYLOAD_MAX)
@@ -1092,6 +1195,8 @@ static void nrf24_decode(nrf24_t *r, uint8_t cmd)
 	} else if (cmd == CMD_R_RX_PL_WID) {
 		if (!(r->reg[NRF24_FEATURE] & FEATURE_EN_DPL))
 			nrf24_note(r, NOTE_FEATURE_OFF, "R_RX_PL_WID without FEATURE.EN_DPL: the command is not enabled");
+		else if (!r->rx_count)
+			nrf24_note(r, NOTE_RX_EMPTY, "R_RX_PL_WID with the RX FIFO empty: reads 0");
 		s->out[0] = (r->reg[NRF24_FEATURE] & FEATURE_EN_DPL) && r->rx_count ? r->rx[0].len : 0;
 		s->out_len = 1;
 	} else if (cmd == CMD_ACTIVATE) {
@@ -1123,7 +1228,11 @@ static uint8_t nrf24_spi_byte(nrf24_t *r, uint8_t in)
 		reply = index < s->out_len ? s->out[index] : SPI_IDLE_OUT;
 		if (index < s->in_max)
 			s->in[s->in_len++] = in;
-		else if (index >= takes && !s->overrun_said) {
+		else if (index >= takes && !s->overrun_said && s->cmd == CMD_R_RX_PAYLOAD && takes) {
+			s->overrun_said = true;
+			nrf24_tell(r, NOTE_PAYLOAD_READ, "R_RX_PAYLOAD read past the %u-byte payload: the extra bytes are "
+			           "undefined on the chip, 0x00 here", takes);
+		} else if (index >= takes && !s->overrun_said) {
 			s->overrun_said = true;
 			nrf24_note(r, NOTE_LENGTH, "%s (0x%02X) takes %u data bytes, more were clocked: they carry 0x%02X "
 			           "out and are ignored", command_name(s->cmd), s->cmd, takes, SPI_IDLE_OUT);
@@ -1231,9 +1340,13 @@ static void nrf24_commit(nrf24_t *r)
 		return;
 	}
 	switch (cmd) {
-	case CMD_R_RX_PAYLOAD: /* the payload leaves the FIFO once read */
-		if (s->count > 1 && r->rx_count)
+	case CMD_R_RX_PAYLOAD: /* the payload leaves the FIFO once read, however much of it (Table 20) */
+		if (s->count > 1 && r->rx_count) {
+			if (s->count - 1 < r->rx[0].len)
+				nrf24_tell(r, NOTE_PAYLOAD_READ, "R_RX_PAYLOAD read %u of the %u-byte payload: the rest is "
+				           "deleted with it", s->count - 1, r->rx[0].len);
 			nrf24_rx_pop(r);
+		}
 		break;
 	case CMD_FLUSH_TX:
 		nrf24_flush_tx(r);
@@ -1379,6 +1492,7 @@ void nrf24_init(avr_t *avr, nrf24_t *r, const char *name, const lle_part_env_t *
 	r->irq = avr_alloc_irq(&avr->irq_pool, 0, NRF24_IRQ_COUNT, (const char **)nrf24_irq_names);
 	nrf24_reset_registers(r);
 	r->state = NRF24_POWER_DOWN;
+	r->carrier_channel = -1;
 	r->csn_high = true; /* deselected until CSN is seen low */
 	r->por_end_ns = nrf24_now_ns(r) + por_ns;
 	r->irq_level = true;

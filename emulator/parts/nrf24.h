@@ -130,7 +130,10 @@ typedef struct nrf24_t {
 	nrf24_state_t state;
 	uint64_t event_ns;                   /* when the pending timed transition happens */
 	uint64_t rx_since_ns;                /* when RX (listening) began */
-	bool rx_used;                        /* RX mode has been used (RPD would mean something) */
+	uint64_t listen_from_ns;             /* when the present receive period began (RX requested) */
+	bool rpd;                            /* RPD as latched at the end of the last receive period ... */
+	bool rpd_packet;                     /* ... and "a valid packet arrived" in the present one (§6.4) */
+	int carrier_channel;                 /* CONT_WAVE: the channel of the carrier sent, -1 none */
 	bool ce, csn_high, sck, mosi;        /* input levels */
 	bool tx_hold;                        /* PTX: no new transmission until CE rises or a payload is written */
 	uint8_t pid;                         /* PTX: PID of the packet at the head of the TX FIFO */

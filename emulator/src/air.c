@@ -174,6 +174,55 @@ static void broadcast(lle_bench_t *bench, lle_air_radio_t *sender, const lle_air
 	}
 }
 
+/* The longest packet: 250 kbps, 5-byte address, 32-byte payload, 2-byte CRC (§7.3, §7.7). */
+#define AIR_MAX_AIRTIME_NS ((8u * (AIR_PREAMBLE_BYTES + 5u + 32u + 2u) + AIR_CONTROL_BITS) * 1000000ull / 250u)
+
+static bool overlaps(uint64_t a_from, uint64_t a_to, uint64_t b_from, uint64_t b_to)
+{
+	return a_from <= b_to && b_from < a_to;
+}
+
+/* env->air.carrier of a radio part: its constant carrier starts (channel >= 0) or stops (-1). */
+static void radio_carrier(void *ctx, int channel)
+{
+	lle_air_radio_t *radio = ctx;
+	uint64_t now = lle_board_time(radio->board);
+	if (radio->carrier.channel >= 0) {
+		radio->last_carrier = radio->carrier;
+		radio->last_carrier.to_ns = now;
+	}
+	radio->carrier = (lle_air_carrier_t){.channel = channel, .from_ns = now, .to_ns = UINT64_MAX};
+}
+
+static bool carrier_on(const lle_air_carrier_t *c, uint8_t channel, uint64_t from_ns, uint64_t to_ns)
+{
+	return c->channel == channel && overlaps(c->from_ns, c->to_ns, from_ns, to_ns);
+}
+
+/* env->air.sense of a radio part: another radio's packet (as traced, not muted) or carrier on the
+ * channel within [from_ns, to_ns]. A sender on a board less than one quantum behind may not have put
+ * a packet that starts in the last quantum on the air yet: it is seen from the next read on. */
+static int radio_sense(void *ctx, uint8_t channel, uint64_t from_ns, uint64_t to_ns)
+{
+	lle_air_radio_t *me = ctx;
+	lle_air_t *air = &me->board->bench->air;
+	for (int i = 0; i < air->radio_count; i++) {
+		const lle_air_radio_t *other = &air->radios[i];
+		if (other != me && !other->muted && (carrier_on(&other->carrier, channel, from_ns, to_ns) ||
+		                                     carrier_on(&other->last_carrier, channel, from_ns, to_ns)))
+			return 1;
+	}
+	for (size_t i = air->trace_len; i-- > 0;) {
+		const lle_air_record_t *r = &air->trace[i];
+		if (r->start_ns + AIR_MAX_AIRTIME_NS + air->delay_ns < from_ns)
+			break; /* records are in start order: none before this one reaches the window */
+		if (r->packet.channel == channel && !(r->fate & LLE_AIR_MUTED) && strcmp(r->from, me->name) != 0 &&
+		    overlaps(r->start_ns, r->end_ns, from_ns, to_ns))
+			return 1;
+	}
+	return 0;
+}
+
 /* env->air.transmit of a radio part. */
 static void radio_transmit(void *ctx, const lle_air_packet_t *packet, uint64_t airtime_ns)
 {
@@ -189,9 +238,11 @@ lle_air_port_t lle_air_join(lle_bench_t *bench, lle_board_t *board, const char *
 		return (lle_air_port_t){0};
 	}
 	lle_air_radio_t *radio = &air->radios[air->radio_count++];
-	*radio = (lle_air_radio_t){.board = board, .state = state};
+	*radio = (lle_air_radio_t){.board = board, .state = state, .carrier = {.channel = -1},
+	                           .last_carrier = {.channel = -1}};
 	snprintf(radio->name, sizeof(radio->name), "%s", name);
-	return (lle_air_port_t){.ctx = radio, .transmit = radio_transmit};
+	return (lle_air_port_t){.ctx = radio, .transmit = radio_transmit, .carrier = radio_carrier,
+	                        .sense = radio_sense};
 }
 
 void lle_air_seed(lle_bench_t *bench)

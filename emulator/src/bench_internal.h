@@ -155,11 +155,18 @@ typedef struct lle_part {
 
 #define LLE_MAX_RADIOS 8
 
+/* An unmodulated carrier a radio sends (nRF24L01+ CONT_WAVE): on `channel` over [from_ns, to_ns). */
+typedef struct lle_air_carrier {
+	int channel;             /* -1: none */
+	uint64_t from_ns, to_ns; /* to_ns UINT64_MAX while it lasts */
+} lle_air_carrier_t;
+
 typedef struct lle_air_radio {
 	lle_board_t *board;
 	void *state;             /* the radio part (nrf24_t) */
 	char name[LLE_NAME_LEN];
 	bool muted;              /* absent / out of range / off: neither heard nor hears */
+	lle_air_carrier_t carrier, last_carrier; /* the one on now (or none) and the one before it */
 } lle_air_radio_t;
 
 struct delivery;

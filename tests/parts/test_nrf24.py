@@ -46,6 +46,7 @@ from .nrf24_driver import (
     MASK_TX_DS,
     MAX_RT,
     NS,
+    PLL_LOCK,
     PWR_UP,
     R_REGISTER,
     RATE_BITS,
@@ -212,8 +213,7 @@ def test_reset_value(radio, reg, value):
     reply = radio.command(R_REGISTER | reg, reads=len(value))
     assert reply.data == value, f"{Reg(reg).name} = {reply.data.hex()}, reset value {value.hex()}"
     assert reply.status == 0x0E, "STATUS shifted out during the command word: reset 0x0E"
-    if reg != Reg.RPD:  # the received power detector is not modelled: reading it is logged (DESIGN)
-        assert_clean(radio)
+    assert_clean(radio)
 
 
 @settings(max_examples=EXAMPLES, deadline=None)
@@ -782,17 +782,16 @@ def test_activate_is_accepted_as_a_no_op(radio):
         radio.bench.run_for(10e-6)
         assert radio.log_lines() == [] and radio.violations() == 0
         for reg, value in RESET:
-            if reg != Reg.RPD:  # not modelled, and its read is logged
-                assert radio.read(reg, len(value)) == value, f"{Reg(reg).name} changed by ACTIVATE"
+            assert radio.read(reg, len(value)) == value, f"{Reg(reg).name} changed by ACTIVATE"
         assert radio.violations() == 0
 
 
 def test_an_unmodelled_feature_is_logged_and_counted(lenient_radio):
-    """RF_SETUP CONT_WAVE (Table 28, Appendix C constant carrier test mode) is not modelled: the model says
-    so in the log under its name and counts it (DESIGN: "unmodelled features log loudly")."""
+    """RF_SETUP PLL_LOCK without CONT_WAVE (Table 28: forced PLL lock, a test signal) is not modelled: the
+    model says so in the log under its name and counts it (DESIGN: "unmodelled features log loudly")."""
     radio = lenient_radio
     radio.log_lines()
-    radio.write(Reg.RF_SETUP, RATE_BITS[2000] | RF_PWR_0DBM | CONT_WAVE)
+    radio.write(Reg.RF_SETUP, RATE_BITS[2000] | RF_PWR_0DBM | PLL_LOCK)
     radio.bench.run_for(10e-6)
     assert radio.violations() >= 1
     assert radio.log_lines(), "the unmodelled feature must be logged under the radio's name"
@@ -801,6 +800,113 @@ def test_an_unmodelled_feature_is_logged_and_counted(lenient_radio):
 def test_strict_mode_stops_the_bench_on_unmodelled_use(radio):
     """DESIGN: "a strict mode fails the test". On the default, strict bench the same unmodelled write
     ends the run with an error naming the radio, instead of carrying on with a wrong model."""
-    radio.write(Reg.RF_SETUP, RATE_BITS[2000] | RF_PWR_0DBM | CONT_WAVE)
+    radio.write(Reg.RF_SETUP, RATE_BITS[2000] | RF_PWR_0DBM | PLL_LOCK)
     with pytest.raises(StrictModeViolation, match="part 'radio0' was used in a way it does not model"):
         radio.bench.run_for(10e-6)
+
+
+# -- received power detector (§6.4) and the constant carrier (Appendix C) ------------------------------
+RPD_WINDOW_S = 40e-6  # Tdelay_AGC
+
+
+def listen(radio: Radio, channel: int) -> None:
+    """A PRX on `channel`, CE high, through Tstby2a."""
+    radio.setup(prim_rx=True, channel=channel)
+    radio.bench.run_for(STARTUP_S)
+    radio.ce(1)
+    radio.bench.run_for(LISTEN_S)
+
+
+def carrier(radio: Radio, channel: int) -> None:
+    """Appendix C: PWR_UP, PRIM_RX = 0, CONT_WAVE and PLL_LOCK, RF_CH, then CE high."""
+    radio.setup(channel=channel)
+    radio.write(Reg.RF_SETUP, RATE_BITS[2000] | RF_PWR_0DBM | CONT_WAVE | PLL_LOCK)
+    radio.bench.run_for(STARTUP_S)
+    radio.ce(1)
+
+
+@pytest.mark.parametrize(("on", "listened", "rpd"), [(40, 40, 1), (40, 41, 0)], ids=["same-channel", "other"])
+def test_rpd_sees_a_constant_carrier_on_its_channel_only(new_radios, on, listened, rpd):
+    with new_radios("tx", "rx") as (tx, rx):
+        carrier(tx, on)
+        listen(rx, listened)
+        assert rx.reg(Reg.RPD) == rpd
+        assert_clean(tx, rx)
+
+
+def test_rpd_is_latched_at_the_end_of_the_receive_period(new_radios):
+    """CE low ends the receive period: RPD keeps what it was then (§6.4), the carrier may go."""
+    with new_radios("tx", "rx") as (tx, rx):
+        carrier(tx, 7)
+        listen(rx, 7)
+        rx.ce(0)
+        tx.ce(0)
+        rx.bench.run_for(LISTEN_S)
+        assert rx.reg(Reg.RPD) == 1
+        listen(rx, 7)  # a new receive period with no carrier: RPD follows the air again
+        rx.bench.run_for(RPD_WINDOW_S)
+        assert rx.reg(Reg.RPD) == 0
+
+
+def test_rpd_sees_another_radios_packets_while_they_are_on_the_air(new_radios):
+    """A PRX on another address still sees the power of a packet on its channel; after it (and
+    Tdelay_AGC) RPD falls back to 0."""
+    with new_radios(PTX, PRX) as (ptx, prx):
+        link(ptx, prx)
+        prx.write(Reg.RX_ADDR_P0, b"\x01\x02\x03\x04\x05")  # not for it: no valid packet to latch
+        ptx.tx_payload(bytes(32))
+        ptx.pulse_ce()
+        seen = []
+        run_until(ptx.bench, lambda: seen.append(prx.reg(Reg.RPD)) or ptx.irq() == 0, what="the PTX done")
+        assert 1 in seen, "RPD never saw the packet"
+        prx.bench.run_for(2 * RPD_WINDOW_S)
+        assert prx.reg(Reg.RPD) == 0
+
+
+def test_rpd_is_latched_by_a_valid_packet(pair):
+    ptx, prx = pair
+    link(ptx, prx, width=4)
+    assert transmit(ptx, b"ping") & TX_DS
+    prx.bench.run_for(LISTEN_S)
+    assert prx.reg(Reg.RPD) == 1, "a valid packet latches RPD for the receive period"
+    assert_clean(ptx, prx)
+
+
+def test_setup_aw_00_gives_two_byte_addresses_as_real_chips(new_radios):
+    """Table 28 calls SETUP_AW = 00 illegal; real chips use 2-byte addresses (the channel scanners and
+    sniffers that rely on it): a 2-byte link delivers, said once in the log, no failure (strict bench)."""
+    with new_radios(PTX, PRX) as (ptx, prx):
+        link(ptx, prx, address=b"\xe7\xe7", width=2)
+        assert transmit(ptx, b"hi") & TX_DS
+        assert prx.rx_payload(2).data == b"hi"
+        assert any("SETUP_AW = 00" in line for line in prx.log_lines())
+
+
+def test_a_short_payload_read_deletes_the_payload(pair):
+    """Table 20: "Payload is deleted from FIFO after it is read", however much of it was clocked."""
+    ptx, prx = pair
+    link(ptx, prx, dpl=True)
+    assert transmit(ptx, b"abcdef") & TX_DS
+    assert prx.rx_payload(2).data == b"ab"
+    assert prx.fifo_status() & RX_EMPTY
+    assert any("read 2 of the 6-byte payload" in line for line in prx.log_lines())
+
+
+def test_a_payload_read_past_its_length_reads_it_and_pads(pair):
+    """RF24-style drivers read their buffer's size with DPL: the payload, then undefined bytes (0 here);
+    the payload is gone, and the strict bench goes on."""
+    ptx, prx = pair
+    link(ptx, prx, dpl=True)
+    assert transmit(ptx, b"abc") & TX_DS
+    assert prx.rx_payload(8).data == b"abc" + bytes(5)
+    prx.bench.run_for(POLL_S)
+    assert prx.fifo_status() & RX_EMPTY
+
+
+def test_payload_width_of_an_empty_fifo_is_reported(lenient_radio):
+    """R_RX_PL_WID is defined for the payload on top of the RX FIFO only, like R_RX_PAYLOAD: on an empty
+    FIFO both are reported (and read 0 / 0xFF)."""
+    lenient_radio.write(Reg.FEATURE, EN_DPL)
+    lenient_radio.log_lines()
+    assert lenient_radio.rx_width() == 0
+    assert any("R_RX_PL_WID with the RX FIFO empty" in line for line in lenient_radio.log_lines())
