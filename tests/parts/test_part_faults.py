@@ -125,7 +125,10 @@ def drive_phase(bench: Bench, board: Board, phase: int, anodes: int = 0xFF) -> N
     for k in range(len(board.matrix.latches)):
         Latch(bench, latch_name(k)).load(anodes)
     decoder = Decoder(bench, DECODER)
+    decoder.drive("E3", 0)  # the address changes with the decoder off, as firmware must (no race)
+    decoder.settle()
     decoder.address(phase)
+    decoder.settle()
     decoder.drive("E3", 1)
     decoder.settle()
 
