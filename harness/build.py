@@ -67,6 +67,24 @@ def build_firmware(board: Board, mutation: str | None = None) -> dict[str, Path]
     return images
 
 
+ARDUINO_EXAMPLES = REPO_ROOT / "examples" / "arduino"
+ARDUINO_MK = Path("/usr/share/arduino/Arduino.mk")  # Debian's arduino-mk
+
+
+def build_arduino_example(sketch: str) -> Path:
+    """Build examples/arduino/<sketch> with Debian's arduino-core-avr and arduino-mk (ci/setup installs
+    them) into build/arduino/<sketch>; returns its ELF."""
+    if not (ARDUINO_EXAMPLES / sketch).is_dir():
+        raise BuildError(f"no example sketch {sketch!r} in {ARDUINO_EXAMPLES}")
+    if not ARDUINO_MK.is_file():
+        raise BuildError(f"{ARDUINO_MK} is missing: apt-get install arduino-core-avr arduino-mk "
+                         "(ci/setup does)")
+    out = BUILD_DIR / "arduino" / sketch
+    with _build_lock():
+        _make("-s", "-C", str(ARDUINO_EXAMPLES / sketch), f"OBJDIR={out}")
+    return out / f"{sketch}_.elf"
+
+
 def test_image(board: Board, name: str) -> Path:
     """An emulator test image from firmware/testimages/<name>.c, built for this revision."""
     path = firmware_dir(board.revision, board.path) / "test" / f"{name}.elf"

@@ -1,0 +1,1 @@
+../../ledloc_tags.c
