@@ -46,7 +46,9 @@ const char *lle_bench_error(const lle_bench_t *bench);
 int lle_bench_set_quantum_ns(lle_bench_t *bench, uint64_t quantum_ns);
 uint64_t lle_bench_quantum_ns(const lle_bench_t *bench);
 /* Strict (the default): an error that simavr logs while a board runs (invalid opcode, bad memory
- * access, full timer pool) stops the bench with that message; otherwise it is only logged. */
+ * access, full timer pool), and a part used in a way it does not model or against its timing (a
+ * 74HC574 set-up/hold violation, a 74HC138 address race, the radio's unmodelled use), stops the bench
+ * with that message; otherwise it is only logged. Set before the parts are added. */
 void lle_bench_set_strict(lle_bench_t *bench, int strict);
 /* simavr's instruction batching (avr->run_cycle_limit) for every board, 1 = off. */
 int lle_bench_set_batch_cycles(lle_bench_t *bench, uint64_t cycles);
