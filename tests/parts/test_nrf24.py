@@ -880,6 +880,9 @@ def test_setup_aw_00_gives_two_byte_addresses_as_real_chips(new_radios):
         assert transmit(ptx, b"hi") & TX_DS
         assert prx.rx_payload(2).data == b"hi"
         assert any("SETUP_AW = 00" in line for line in prx.log_lines())
+        sent = ptx.bench.air.records()[0]
+        assert sent.packet.address == b"\xe7\xe7"
+        assert sent.end_ns - sent.start_ns == pytest.approx(on_air_ns(2, 2, 2, 2000), abs=1)
 
 
 def test_a_short_payload_read_deletes_the_payload(pair):
