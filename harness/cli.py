@@ -8,6 +8,8 @@
   ledloc study    [--engine reference|device|both] [--grids ...] [--rhos ...] [--out DIR] [--jobs N]
                                                   the paper's simulation study: CSV and plots
   ledloc check-board FILE                         static and emulated checks of a board revision
+  ledloc tag IMAGE --role R [--board REV] [--output FILE]
+                                                  add the bench's .mmcu tags to an ELF built elsewhere
   ledloc compare-boards A B [--poses N] [--strategy S]  two revisions side by side, with a verdict
   ledloc bench    [--board REV] [--runs N] [--fixes N] [--json FILE]
                                                   the benchmarks (emulator MHz, fixes per second)
@@ -284,6 +286,18 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_tag(args: argparse.Namespace) -> int:
+    from .tags import TagError, tag
+
+    board = load_board(args.board)
+    try:
+        out = tag(args.image, board, args.role, args.output)
+    except (TagError, OSError) as exc:
+        raise CliError(str(exc)) from None
+    print(f"{out}: tagged for {args.role} on {board.revision}")
+    return 0
+
+
 def cmd_check_board(args: argparse.Namespace) -> int:
     from .checkboard import check, report
 
@@ -491,6 +505,13 @@ def _parser() -> argparse.ArgumentParser:
                    help="output folder (default build/study)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_study)
+
+    p = sub.add_parser("tag", help="add the bench's .mmcu tags to an ELF built elsewhere")
+    p.add_argument("image", type=Path, help="the linked ELF")
+    p.add_argument("--role", required=True, choices=("scanner", "robot"), help="the slot it is built for")
+    p.add_argument("--board", default="rev-a", help="board revision or board file (default rev-a)")
+    p.add_argument("--output", type=Path, help="write the tagged ELF here (default: in place)")
+    p.set_defaults(func=cmd_tag)
 
     p = sub.add_parser("check-board", help="check a board revision before it is fabricated")
     p.add_argument("file", help="the board file (or a revision name)")

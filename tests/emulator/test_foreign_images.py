@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -194,3 +195,43 @@ def test_a_frame_format_mismatch_is_reported(board, tmp_path):
         bench.set_uart_line("scanner", 115_200, 8, "E")
         with pytest.raises(UartMismatch, match="8N1 .*host line at 115200 baud 8E1"):
             bench.run_for(0.01)
+
+
+# -- ledloc tag: the tags added after linking ------------------------------------------------------------
+def ledloc(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "ledloc.cli", *args], capture_output=True, text=True,
+                          timeout=120, cwd=REPO_ROOT)
+
+
+def test_ledloc_tag_adds_tags_that_load_without_a_warning(board, tmp_path):
+    elf = echo_elf(tmp_path, board)
+    tagged = tmp_path / "tagged.elf"
+    done = ledloc("tag", str(elf), "--role", "scanner", "--board", str(board.path), "--output", str(tagged))
+    assert done.returncode == 0, done.stderr
+    bench, said = load(board, tagged)
+    with bench:
+        assert said == []
+        assert echo_works(bench)
+    for f in (elf, tagged):  # the flash image, as avr-objcopy -O ihex would write it
+        subprocess.run(["avr-objcopy", "-O", "ihex", str(f), f"{f}.hex"], check=True, timeout=60)
+    assert Path(f"{elf}.hex").read_text() == Path(f"{tagged}.hex").read_text(), "tagging changed the flash"
+
+
+def test_ledloc_tag_for_another_role_is_refused_by_the_bench(board, tmp_path):
+    elf = echo_elf(tmp_path, board)
+    assert ledloc("tag", str(elf), "--role", "robot", "--board", str(board.path)).returncode == 0
+    with pytest.raises(FirmwareMismatch, match="role 'robot', the board file says 'scanner'"):
+        load(board, elf)
+
+
+@pytest.mark.parametrize("kind", ["hex", "tagged"])
+def test_ledloc_tag_refuses_what_it_cannot_tag(board, tmp_path, kind):
+    elf = echo_elf(tmp_path, board, 115_200, *((str(TAGS_C), '-DLEDLOC_ROLE="scanner"', TAGS_LD)
+                                                if kind == "tagged" else ()))
+    target = elf
+    if kind == "hex":
+        target = tmp_path / "echo.hex"
+        subprocess.run(["avr-objcopy", "-O", "ihex", str(elf), str(target)], check=True, timeout=60)
+    done = ledloc("tag", str(target), "--role", "scanner", "--board", str(board.path))
+    assert done.returncode == 1 and len(done.stderr.splitlines()) == 1, done.stderr
+    assert ("not an ELF" if kind == "hex" else "already has a .mmcu section") in done.stderr
