@@ -28,16 +28,12 @@ def bench_images(board: Board, overrides: dict[str, Path | None] | None = None) 
     unknown = sorted(set(overrides) - set(roles))
     if unknown:
         raise BenchError(f"no slot {', '.join(map(repr, unknown))} on the bench (slots: {', '.join(roles)})")
-    own = [role for role in roles if role not in overrides]
-    built = {}
-    if own:
-        build_emulator()
-        built = build_firmware(board)
-    images = {role: overrides.get(role, built.get(role)) for role in roles}
-    chosen = {role: Path(image) for role, image in images.items() if image is not None}
-    if not chosen:
+    if all(role in overrides and overrides[role] is None for role in roles):
         raise BenchError("every slot is empty: a bench needs at least one board")
-    return chosen
+    build_emulator()
+    built = build_firmware(board) if any(role not in overrides for role in roles) else {}
+    images = {role: overrides.get(role, built.get(role)) for role in roles}
+    return {role: Path(image) for role, image in images.items() if image is not None}
 
 
 def make_bench(board: Board, images: dict[str, Path] | None = None, seed: int = 0, boot: bool = True,
