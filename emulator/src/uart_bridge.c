@@ -120,7 +120,7 @@ static int fix_char_time(lle_board_t *board)
  * takes a frame of D data + parity bits whose bit rate is R times its own when
  *   Rslow = (D + 1) S / (S - 1 + D S + SF)  <=  R  <=  Rfast = (D + 2) S / ((D + 1) S + SM),
  * SF and SM the first and middle samples of the majority vote: S = 16, SF = 8, SM = 9 at normal speed,
- * S = 8, SF = 4, SM = 5 with U2X0 (8N1: 95.36 .. 104.58 % and 95.12 .. 104.35 %, Tables 20-2, 20-3).
+ * S = 8, SF = 4, SM = 5 with U2X0 (8N1: 95.36 .. 104.58 % and 96.00 .. 103.90 %, Tables 20-2, 20-3).
  * The host's UART is taken to sample 16 times per bit, as the UNO's ATmega16U2 and the common USB
  * bridges do. */
 static bool receiver_accepts(double ratio, unsigned d, bool u2x)

@@ -182,7 +182,9 @@ def test_host_bytes_at_another_rate_are_reported(board, tmp_path):
 
 
 def test_a_rate_inside_the_receivers_tolerance_is_read(board, tmp_path):
-    """57600 from 16 MHz is 58824 baud (2.1 % fast): inside the 8N1 range of §20.8.3 both ways."""
+    """setbaud.h at 57600 from 16 MHz: U2X0 = 1, UBRR0 = 34, 57143 baud (0.8 % slow): inside the 8N1
+    range of §20.8.3 both ways (Arduino's Serial.begin(57600), U2X0 = 0 at 58824 baud, 2.1 % fast,
+    is read in tests/examples)."""
     bench, _ = load(board, echo_elf(tmp_path, board, 57_600))
     with bench:
         bench.set_uart_line("scanner", 57_600)
