@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import heapq
 import itertools
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,6 +56,15 @@ class StrictModeViolation(BenchError):
     """Strict mode: a chip model was used in a way it does not model (the message says how)."""
 
 
+class UartMismatch(BenchError):
+    """A character crossed a UART line whose ends disagree on the rate or the frame format: a real port
+    would read garbage and framing errors (the message gives both ends' settings)."""
+
+
+class UntaggedImage(UserWarning):
+    """An image without (some of) its .mmcu tags was loaded with what the board file and the slot say."""
+
+
 class SimTimeout(TimeoutError):
     """A bounded wait ran out of simulated time; the message says what was awaited."""
 
@@ -64,6 +74,7 @@ _STATUS_EXCEPTIONS = {
     emu.LLE_ERR_CRASH: BoardCrashed,
     emu.LLE_ERR_HALT: BoardCrashed,
     emu.LLE_ERR_STRICT: StrictModeViolation,
+    emu.LLE_ERR_UART: UartMismatch,
 }
 
 
@@ -115,6 +126,7 @@ class Bench:
             self.set_quantum_ns(quantum_ns)
         self.boards: dict[str, int] = {}
         self._images: dict[str, BoardImage] = {}
+        self.image_warnings: dict[str, str] = {}  # board -> what was assumed loading its image
         self.uart_baud = uart_baud or DEFAULT_UART_BAUD
         for image in images:
             self._add(image)
@@ -132,6 +144,8 @@ class Bench:
         roles = {c.role: c for c in board.controllers}
         specs = []
         for role, elf in images.items():
+            if role not in roles:
+                raise BenchError(f"no slot '{role}' on a {board.revision} bench (slots: {', '.join(roles)})")
             mcu_board = roles[role]
             vcc = mcu_board.vcc_mv
             specs.append(BoardImage(
@@ -192,6 +206,10 @@ class Bench:
         ))
         self.boards[image.name] = index
         self._images[image.name] = image
+        warning = self._lib.lle_board_warning(self._h, index).decode(errors="replace")
+        if warning:
+            self.image_warnings[image.name] = warning
+            warnings.warn(UntaggedImage(warning), stacklevel=4)
 
     def _record_stack_peaks(self) -> None:
         """Every board's stack high-water mark into the session's record (ledloc.emu.stackpeak)."""
@@ -352,6 +370,15 @@ class Bench:
         n = self._lib.lle_uart_read(self._h, self.index(board), buf, max_bytes)
         return buf.raw[:n]
 
+    def uart_read_timed(self, board: str) -> list[tuple[int, int]]:
+        """Every byte the board has sent and the host has not read, with the simulated time (ns) the
+        firmware wrote it to UDR0."""
+        index, out = self.index(board), []
+        while self.uart_available(board):
+            t_ns = self._lib.lle_uart_oldest_ns(self._h, index)
+            out.append((t_ns, self.uart_read(board, 1)[0]))
+        return out
+
     def uart_available(self, board: str) -> int:
         return self._lib.lle_uart_available(self._h, self.index(board))
 
@@ -360,6 +387,13 @@ class Bench:
 
     def uart_discard_host_pending(self, board: str) -> None:
         self._lib.lle_uart_discard_host_pending(self._h, self.index(board))
+
+    def set_uart_line(self, board: str, baud: int, bytesize: int = 8, parity: str = "N") -> None:
+        """The host end of the board's UART line (what a port opened at these settings would be): a
+        character crossing it while the firmware's USART0 disagrees stops the bench (UartMismatch)."""
+        index = self.index(board)
+        self._check(self._lib.lle_uart_set_baud(self._h, index, baud))
+        self._check(self._lib.lle_uart_set_format(self._h, index, bytesize, parity.encode()))
 
     def uart_char_time(self) -> float:
         """Simulated seconds one 8N1 character takes on the host line."""

@@ -35,6 +35,7 @@ LLE_ERR_CAUSALITY = -5
 LLE_ERR_SYS = -6
 LLE_ERR_SIMAVR = -7
 LLE_ERR_STRICT = -8
+LLE_ERR_UART = -9
 
 # enum lle_reset_cause, by the names the harness uses.
 # enum lle_reset_cause, named as the fault plans and the CLI name them (LLE_RESET_BROWN_OUT: "brown-out").
@@ -76,6 +77,8 @@ _SIGNATURES: dict[str, tuple[object, list[object]]] = {
     "lle_board_resets": (c_int64, [c_void_p, c_int]),
     "lle_board_stack_peak": (c_int64, [c_void_p, c_int, c_uint32]),
     "lle_uart_set_baud": (c_int, [c_void_p, c_int, c_uint32]),
+    "lle_uart_set_format": (c_int, [c_void_p, c_int, c_int, c_char]),
+    "lle_board_warning": (c_char_p, [c_void_p, c_int]),
     "lle_uart_write": (c_int, [c_void_p, c_int, c_char_p, c_size_t]),
     "lle_uart_read": (c_size_t, [c_void_p, c_int, c_char_p, c_size_t]),
     "lle_uart_available": (c_size_t, [c_void_p, c_int]),

@@ -9,7 +9,7 @@ number: every one comes from the board file.
 
 from __future__ import annotations
 
-from ledloc.board.description import Board
+from ledloc.board.description import PULLS, TIES, Board
 from ledloc.board.wiring import LATCH_BITS, anode_net, matrix_map
 from ledloc.emu.air import Air
 from ledloc.emu.bench import Bench
@@ -23,19 +23,32 @@ def latch_name(k: int) -> str:
     return f"latch{k}"
 
 
+def _pulls(board: Board, signal: str, inputs: list[str]) -> str:
+    """Part config words for the board file's pull resistor on a scanner signal's nets, which reach
+    these inputs of a part: "pull_cp=0" ..."""
+    pull = board.scanner.pulls.get(signal)
+    return " ".join(f"pull_{name.lower()}={PULLS[pull]}" for name in inputs) if pull else ""
+
+
 def wire_display(bench: Bench, board: Board, scanner: str = "scanner") -> None:
-    """Add the latches, the decoder and the matrix to the scanner board and wire them."""
+    """Add the latches, the decoder and the matrix to the scanner board and wire them; the inputs
+    that are no scanner pin are tied as [matrix] says, with the pull resistors of [scanner.pulls]."""
     m = board.matrix
     pins = board.scanner.pins
     bus = pins["bus"]
+    address = [f"A{a}" for a in range(len(m.decoder_address_bus_bits))]
     for k in range(len(m.latches)):
         latch = latch_name(k)
-        bench.add_part(scanner, "hc574", latch)
+        config = " ".join(filter(None, (_pulls(board, "bus", [f"D{bit}" for bit in range(len(bus))]),
+                                        _pulls(board, "latch_cp", ["CP"]))))
+        bench.add_part(scanner, "hc574", latch, config)
         for bit, pin in enumerate(bus):
             bench.connect(f"{scanner}.{pin}", f"{latch}.D{bit}")
         bench.connect(f"{scanner}.{pins['latch_cp'][k]}", f"{latch}.CP")
-        bench.irq_raise(f"{latch}.OE", 0)  # OE of every latch is tied low (board file, [matrix.latch])
-    bench.add_part(scanner, "hc138", DECODER, "e1=0 e2=0")  # E1, E2 tied low
+        bench.irq_raise(f"{latch}.OE", TIES[m.latch_oe])
+    config = " ".join(filter(None, (f"e1={TIES[m.decoder_e1]} e2={TIES[m.decoder_e2]}",
+                                    _pulls(board, "bus", address), _pulls(board, "decoder_e3", ["E3"]))))
+    bench.add_part(scanner, "hc138", DECODER, config)
     for a, bus_bit in enumerate(m.decoder_address_bus_bits):
         bench.connect(f"{scanner}.{bus[bus_bit]}", f"{DECODER}.A{a}")
     bench.connect(f"{scanner}.{pins['decoder_e3']}", f"{DECODER}.E3")
@@ -74,6 +87,8 @@ def wire_radios(bench: Bench, board: Board) -> None:
     Air.attach(bench)
     controllers = {c.role: c for c in board.controllers}
     for role, radio in RADIO_OF.items():
+        if role not in bench.boards:  # a one-board bench: the other radio is absent
+            continue
         pins = controllers[role].pins
         bench.add_part(role, "nrf24", radio)
         bench.connect(f"{role}.SPI_OUTPUT", f"{radio}.SPI_IN")
@@ -88,11 +103,11 @@ def wire_radios(bench: Bench, board: Board) -> None:
 RADIO_PIN_SIGNALS = ("radio_csn", "radio_ce", "spi_sck", "spi_mosi", "spi_miso", "radio_irq")
 
 
-def radio_signals(board: Board) -> list[Signal]:
-    """What a radio VCD shows, per board: the nRF24L01+ pins the board file names (CSN, CE, SCK,
-    MOSI, MISO, IRQ) and the SPI bytes each way (simavr's SPI IRQs carry one byte per transfer)."""
+def radio_signals(board: Board, roles: tuple[str, ...] = ("scanner", "robot")) -> list[Signal]:
+    """What a radio VCD shows, per board of `roles`: the nRF24L01+ pins the board file names (CSN, CE,
+    SCK, MOSI, MISO, IRQ) and the SPI bytes each way (simavr's SPI IRQs carry one byte per transfer)."""
     signals = []
-    for c in board.controllers:
+    for c in (c for c in board.controllers if c.role in roles):
         for pin in RADIO_PIN_SIGNALS:
             if pin in c.pins:
                 signals.append(Signal(f"{c.role}_{pin}", (f"{c.role}.{c.pins[pin]}",)))
