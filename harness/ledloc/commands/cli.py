@@ -13,6 +13,8 @@
                                                   the benchmarks (emulator MHz, fixes per second)
   ledloc identify [--board REV] [--port DEVICE]   ask the scanner who it is (emulated unless --port)
   ledloc emulate  [--board REV] [--fast]          serve the emulated scanner's UART on a pty
+  ledloc view     [--board REV] [--seed S] [--host H] [--http-port N] [--port DEVICE]
+                                                  the live view in a browser (prints its URL)
 
 Exits non-zero with a one-line reason on bad options, a missing serial port, a firmware that does
 not match the board file, or a scanner that does not answer; `localize` exits 2 when a fix ran but
@@ -397,6 +399,35 @@ def cmd_emulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    import asyncio
+
+    from ledloc.build import build_firmware
+    from ledloc.commands.view import Session, is_loopback, serve
+    from ledloc.commands.view.rigs import EmulatedRig, SerialRig
+
+    args.seed = bench_seed(args)
+    board = load_board(args.board)
+    if not is_loopback(args.host):
+        print(f"ledloc view: listening on {args.host}, not loopback only: anyone who reaches it can "
+              "drive the bench", file=sys.stderr)
+    if args.port:
+        try:
+            rig = SerialRig(board, args.port)
+        except PortUnavailable as exc:
+            raise CliError(str(exc)) from None
+    else:
+        rig = EmulatedRig(board, args.seed, build_firmware(board))
+    session = Session(rig, board)
+
+    def announce(url: str) -> None:
+        print(f"ledloc view: {url}  ({rig.where}); Ctrl-C stops", flush=True)
+
+    stopped_by = asyncio.run(serve(session, args.host, args.http_port, announce))
+    print(f"ledloc view: stopped by {stopped_by}", flush=True)
+    return 0
+
+
 def fix_options(p: argparse.ArgumentParser, pose: bool = True, strategy: bool = True) -> None:
     """The options that say which fix: the pose, the strategy and the estimator."""
     if pose:
@@ -500,6 +531,16 @@ def _parser() -> argparse.ArgumentParser:
                    help="a GDB remote stub on 127.0.0.1 for BOARD (scanner or robot); the bench waits for "
                         "avr-gdb, and simulated time stops while it holds the board")
     p.set_defaults(func=cmd_emulate)
+
+    p = sub.add_parser("view", help="the live view in a browser: the floor, the robot and each fix")
+    common(p)
+    p.add_argument("--host", default="127.0.0.1",
+                   help="the address to listen on (default 127.0.0.1: this machine only; another one "
+                        "lets anyone who reaches it drive the bench)")
+    p.add_argument("--http-port", type=int, default=0, metavar="N",
+                   help="the TCP port of the page (default 0: a free one; the URL is printed)")
+    p.add_argument("--port", help="a real scanner's serial device instead of the emulated bench")
+    p.set_defaults(func=cmd_view)
     return parser
 
 
