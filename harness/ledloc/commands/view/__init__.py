@@ -20,7 +20,7 @@ from ledloc.commands.view.server import broadcaster, close_pages, is_loopback, l
 from ledloc.commands.view.session import Session
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-SHUTDOWN_S = 0.3  # open requests get this long when the server stops
+SHUTDOWN_S = 0.1  # open requests get this long when the server stops
 
 
 def url_of(host: str, port: int) -> str:

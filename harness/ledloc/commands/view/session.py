@@ -118,6 +118,9 @@ class Session:
             self.pacer.step()
         if kind in IMMEDIATE:
             self._publish(self.state())
+            with self._lock:
+                frame = self._last_frame
+            self._publish(frame)  # where the bench stands (the pages' floors match when paused)
             return
         with self._lock:
             if kind == "fix":

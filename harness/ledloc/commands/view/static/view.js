@@ -219,7 +219,7 @@ function showFix(fix) {
     const div = document.createElement("div");
     div.className = "finding";
     const where = f.led ? `LED ${f.led[0]},${f.led[1]}` : f.point ? `${fmt(f.point[0], 3)}, ${fmt(f.point[1], 3)}` : "-";
-    div.textContent = `LDR ${f.ldr}  ${f.kind}  ${where}`;
+    div.textContent = `LDR ${f.ldr}: ${f.kind} at ${where}`;
     findings.appendChild(div);
   }
   const frames = $("trace-frames");
