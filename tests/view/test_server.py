@@ -23,6 +23,7 @@ from .conftest import SEED
 
 pytestmark = [pytest.mark.asyncio, pytest.mark.emulator_only]
 
+STEP_END_S = 0.05  # simulated seconds a step may run on after the floor's pattern changed
 WAIT_S = 30.0  # wall seconds any one awaited message may take (a fix at the max rate takes < 2 s)
 
 
@@ -170,7 +171,7 @@ async def drain(ws: aiohttp.ClientWebSocketResponse, quiet_s: float) -> list[dic
             return frames
 
 
-async def test_pause_stops_simulated_time_and_step_runs_to_the_next_frame(served, board: Board) -> None:  # noqa: ANN001
+async def test_pause_stops_simulated_time_and_step_runs_to_the_next_frame(served) -> None:  # noqa: ANN001
     ws = await served.ws_connect("/ws")
     await receive(ws, "state")
     await ws.send_json({"type": "rate", "rate": 0.5})
@@ -184,9 +185,9 @@ async def test_pause_stops_simulated_time_and_step_runs_to_the_next_frame(served
     stepped = await receive(ws, "frame", lambda m: m["t"] > held["t"] and lit(m) != lit(held))
     after = await drain(ws, 0.6)  # the step ends once the next pattern holds; time stands again
     ticks = [f["t"] for f in after]
-    assert not ticks or max(ticks) - stepped["t"] <= 3 / board.matrix.refresh_hz + 0.05, \
-        f"the step ran past the next frame: {ticks}"
-    assert lit(after[-1] if after else stepped) == lit(stepped), "the step stops on the new pattern"
+    # a frame is held for its LDRs to settle (~0.2 s); the step stops within a few of its ticks
+    assert not ticks or max(ticks) - stepped["t"] <= STEP_END_S, f"the step ran past the next frame: {ticks}"
+    assert lit(after[-1] if after else stepped) != lit(held), "the step stops on the next pattern"
     assert await drain(ws, 0.4) == [], "simulated time ran on after the step"
     await ws.send_json({"type": "rate", "rate": None})
     await ws.send_json({"type": "pause", "paused": False})

@@ -64,11 +64,19 @@ class Pacer:
             self._cond.notify_all()
 
     # -- the bench thread's side ---------------------------------------------------------------
-    def tick_s(self, fastest_s: float, unpaced_s: float, per_second: float) -> float:
+    @property
+    def holding(self) -> bool:
+        """Paused and not stepping: the next wait holds the bench."""
+        return self._paused and self._stepping is None
+
+    def tick_s(self, fastest_s: float, unpaced_s: float, step_s: float, per_second: float) -> float:
         """Simulated time to the next tick: per_second ticks a wall second when paced, never less
-        than fastest_s (a refresh: the shortest window a frame is averaged over)."""
+        than fastest_s (a refresh: the shortest window a frame is averaged over); unpaced_s at the
+        max rate; step_s in a step (its end is found to that resolution)."""
         rate = self._rate
-        if rate is None or self._stepping is not None:
+        if self._stepping is not None:
+            return max(fastest_s, step_s)
+        if rate is None:
             return unpaced_s
         return max(fastest_s, rate / per_second)
 

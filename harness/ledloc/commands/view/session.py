@@ -36,7 +36,8 @@ from ledloc.runs.environment import Environment
 
 MAX_UPDATES_HZ = 90  # frames published per wall second at most (ticks come at TICKS_PER_S when paced)
 TICKS_PER_S = 60  # paced: view ticks per wall second
-UNPACED_TICK_S = 0.05  # unpaced (max rate, a step): simulated seconds between ticks
+UNPACED_TICK_S = 0.05  # unpaced (max rate): simulated seconds between ticks
+STEP_TICK_S = 0.005  # in a step: a frame's end is found to this (frames are held ~0.2 s)
 HISTORY = 200  # fixes kept in the history
 JOIN_S = 0.8  # the bench thread ends within this when the server stops
 IMMEDIATE = ("rate", "pause", "step")  # requests that act at once, also during a fix
@@ -233,9 +234,9 @@ class Session:
         bench = self.rig.bench
         brightness = watch.brightness()
         self.pacer.shown(np.packbits(np.frombuffer(brightness, dtype=np.uint8) > 0).tobytes())
-        self._show(self._frame(brightness, watch.adc_levels(), bench.now), force=self.pacer.paused)
+        self._show(self._frame(brightness, watch.adc_levels(), bench.now), force=self.pacer.holding)
         self.pacer.wait(bench.now)
-        step = self.pacer.tick_s(1 / self.board.matrix.refresh_hz, UNPACED_TICK_S, TICKS_PER_S)
+        step = self.pacer.tick_s(1 / self.board.matrix.refresh_hz, UNPACED_TICK_S, STEP_TICK_S, TICKS_PER_S)
         bench.at(bench.now_ns + to_ns(step), lambda: self._tick(watch, generation), "view tick")
 
     def _result(self, report: Report) -> None:
