@@ -66,10 +66,15 @@ def page(browser, view, board: Board):  # noqa: ANN001, ANN201
     return browser
 
 
-def run_fix(driver) -> dict:  # noqa: ANN001
-    """Click "Run fix"; the fix the page then shows."""
+def run_fix(driver, midway: str | None = None) -> dict:  # noqa: ANN001
+    """Click "Run fix"; the fix the page then shows. With `midway`, a screenshot of that name is taken
+    once the floor shows a pattern."""
     before = js(driver, "return window.ledlocView.lastFix ? window.ledlocView.lastFix.n : 0")
     driver.find_element(By.ID, "run-fix").click()
+    if midway:
+        wait(driver, "a lit floor", lambda d: js(d, "const v = window.ledlocView; return v.state.running && "
+                                                    "v.lastFrame && /[^0]/.test(v.lastFrame.leds)"))
+        screenshot(driver, midway)
     wait(driver, "the fix's result", lambda d: d.find_element(By.ID, "fix-number").text == str(before + 1))
     return js(driver, "return window.ledlocView.lastFix")
 
@@ -105,7 +110,7 @@ def assert_page_shows(driver, board: Board, expected: dict) -> None:  # noqa: AN
 
 def test_a_fix_on_the_page_is_the_fix_localize_reports_and_the_floor_keeps_up(page, board: Board) -> None:  # noqa: ANN001
     screenshot(page, "page")
-    fix = run_fix(page)
+    fix = run_fix(page, midway="running")
     screenshot(page, "fix")
     expected = localize_json(board)
     assert fix["report"]["status"] == expected["status"] == "ok"

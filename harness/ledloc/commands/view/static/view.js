@@ -69,6 +69,7 @@ function buildFloor() {
 }
 
 function showFrame(msg) {
+  view.lastFrame = msg;
   const hex = msg.leds;
   for (let i = 0; i < view.leds.length; i++) {
     view.leds[i].setAttribute("fill", glow(parseInt(hex.substr(2 * i, 2), 16) / 255));
@@ -376,7 +377,10 @@ function connect() {
   socket.onmessage = (evt) => {
     const msg = JSON.parse(evt.data);
     if (msg.type === "state" && msg.running && !(view.state && view.state.running)) {
+      // a fix starts: count its frames afresh, and the floor is live again (no traced frame shown)
       Object.assign(view.stats, { running: 0, runFirst: null, runLast: null });
+      $("trace-marks").replaceChildren();
+      for (const button of $("trace-frames").children) button.classList.remove("selected");
     }
     const handler = handlers[msg.type];
     if (handler) handler(msg);
