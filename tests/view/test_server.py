@@ -146,13 +146,17 @@ async def test_two_pages_see_the_same_bench(served) -> None:  # noqa: ANN001
         await ws.close()
 
 
-async def test_a_second_fix_while_one_runs_is_refused(served) -> None:  # noqa: ANN001
+async def test_a_second_fix_while_one_runs_is_refused_and_taken_once_the_result_is_out(served) -> None:  # noqa: ANN001
     ws = await served.ws_connect("/ws")
     await ws.send_json({"type": "fix"})
     await ws.send_json({"type": "fix"})
     assert "running" in (await receive(ws, "error"))["message"]
     await ws.send_json({"type": "rate", "rate": None})
-    await receive(ws, "fix")
+    assert (await receive(ws, "fix"))["n"] == 1
+    await ws.send_json({"type": "fix"})  # at once: a page that has the result may ask again
+    while (message := json.loads((await asyncio.wait_for(ws.receive(), WAIT_S)).data))["type"] != "fix":
+        assert message["type"] != "error", message["message"]
+    assert message["n"] == 2
     await ws.close()
 
 

@@ -212,6 +212,8 @@ class Session:
         finally:
             self._tick_generation += 1  # the tick still scheduled does nothing
             self.pacer.idle()
+            with self._lock:  # a page that has the result may ask for the next fix at once
+                self._running = False
         if watch is not None:
             self._show(self._frame(watch.brightness(), watch.adc_levels(), bench.now), force=True)
         self._result(report)
