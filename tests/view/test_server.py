@@ -24,6 +24,7 @@ from .conftest import SEED
 pytestmark = [pytest.mark.asyncio, pytest.mark.emulator_only]
 
 STEP_END_S = 0.05  # simulated seconds a step may run on after the floor's pattern changed
+BACK_TO_BACK = 4  # fixes asked for the moment the previous one's result is out
 WAIT_S = 30.0  # wall seconds any one awaited message may take (a fix at the max rate takes < 2 s)
 
 
@@ -153,10 +154,11 @@ async def test_a_second_fix_while_one_runs_is_refused_and_taken_once_the_result_
     assert "running" in (await receive(ws, "error"))["message"]
     await ws.send_json({"type": "rate", "rate": None})
     assert (await receive(ws, "fix"))["n"] == 1
-    await ws.send_json({"type": "fix"})  # at once: a page that has the result may ask again
-    while (message := json.loads((await asyncio.wait_for(ws.receive(), WAIT_S)).data))["type"] != "fix":
-        assert message["type"] != "error", message["message"]
-    assert message["n"] == 2
+    for n in range(2, 2 + BACK_TO_BACK):
+        await ws.send_json({"type": "fix"})  # at once: a page that has the result may ask again
+        while (message := json.loads((await asyncio.wait_for(ws.receive(), WAIT_S)).data))["type"] != "fix":
+            assert message["type"] != "error", f"fix {n}: {message['message']}"
+        assert message["n"] == n
     await ws.close()
 
 
