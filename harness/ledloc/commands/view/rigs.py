@@ -14,7 +14,7 @@ from pathlib import Path
 from ledloc.board.description import Board
 from ledloc.commands.localize import Report, check_against_reference
 from ledloc.commands.view.messages import FAULT_TOGGLES
-from ledloc.emu.bench import Bench
+from ledloc.emu.bench import Bench, BenchError
 from ledloc.faults.plan import FaultPlan, fault_from_mapping
 from ledloc.host.client import ScannerClient
 from ledloc.host.locate import ROBOT_RECOVERIES_MAX, locate
@@ -84,8 +84,13 @@ class EmulatedRig:
             self._plan_due = False
         trace = self.plan is None
         start = bench.now
-        fix = locate(self.client, self.board, strategy, estimator, trace=trace,
-                     recoveries=ROBOT_RECOVERIES_MAX)
+        try:
+            fix = locate(self.client, self.board, strategy, estimator, trace=trace,
+                         recoveries=ROBOT_RECOVERIES_MAX)
+        except BenchError:  # a board crashed or halted: the page says why, the next fix gets a fresh bench
+            self.close()
+            self.bench, self._plan_due = self._open(), self.plan is not None
+            raise
         # the reference models a sound floor in the board's physics: nothing to compare with otherwise
         reference = check_against_reference(self.board, pose, fix, bench.now - start) \
             if trace and nominal else None

@@ -30,7 +30,7 @@ from ledloc.commands.view.rigs import EmulatedRig, RigRefused, SerialRig
 from ledloc.emu.bench import BenchError, to_ns
 from ledloc.faults.plan import FaultPlanError
 from ledloc.host.client import ProtocolError, ReplyTimeout
-from ledloc.host.locate import DEFAULT_STRATEGY, ESTIMATORS, STRATEGIES, default_estimator
+from ledloc.host.locate import DEFAULT_STRATEGY, ESTIMATORS, STRATEGIES
 from ledloc.reference.geometry import Pose, Robot
 from ledloc.runs.environment import Environment
 
@@ -140,7 +140,6 @@ class Session:
                       "sensor0_angle_deg": robot.sensor0_angle_deg, "adc_max": ADC_MAX,
                       "divider": board.ldr.divider, "refresh_hz": m.refresh_hz},
             "strategies": list(STRATEGIES), "estimators": list(ESTIMATORS),
-            "default_estimators": {s: default_estimator(s) for s in STRATEGIES},
             "fault_toggles": FAULT_TOGGLES, "rates": list(RATES),
         }
 
