@@ -83,6 +83,10 @@ uint64_t lle_board_slices(const lle_bench_t *bench, int board);
 uint64_t lle_board_steps(const lle_bench_t *bench, int board);
 /* Current level of a pin as the board drives it (port 'B'.., bit 0..7), or a negative error. */
 int lle_board_pin(const lle_bench_t *bench, int board, char port, int bit);
+/* The board's SPI master as the firmware configured it now: SPCR (mode, bit order) and the SCK
+ * divider of f_osc from SPR1:0 and SPI2X (ATmega328P datasheet §19.5.1, Table 19-5); the VCD derives
+ * the SPI pins' edges from it (src/spi_fix.c). */
+int lle_spi_config(const lle_bench_t *bench, int board, uint8_t *spcr, uint32_t *divider);
 
 /* --- resetting a board's MCU (src/reset.c; ATmega328P datasheet §10 "System Control and Reset") -- */
 enum lle_reset_cause {

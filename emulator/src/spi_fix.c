@@ -121,6 +121,19 @@ static avr_spi_t *find_spi(avr_t *avr)
 	return NULL;
 }
 
+int lle_spi_config(const lle_bench_t *bench, int index, uint8_t *spcr, uint32_t *divider)
+{
+	lle_board_t *board = lle_board_get(bench, index);
+	if (!board)
+		return lle_fail((lle_bench_t *)bench, LLE_ERR_ARG, "no board %d", index);
+	avr_spi_t *spi = find_spi(board->avr);
+	if (!spi)
+		return lle_fail((lle_bench_t *)bench, LLE_ERR_ARG, "board '%s' has no SPI", board->name);
+	*spcr = board->avr->data[spi->r_spcr];
+	*divider = spi_divider(board->avr, spi);
+	return LLE_OK;
+}
+
 int lle_spi_fix_install(lle_board_t *board)
 {
 	avr_t *avr = board->avr;

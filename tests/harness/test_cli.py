@@ -108,7 +108,6 @@ FAILURES = {
     "random-on-a-real-floor": (["localize", "--random", "3", "--port", "/dev/null"], "--random"),
     "random-zero": (["localize", "--random", "0"], "--random"),
     "faults-on-a-real-floor": (["localize", "--faults", "plan.toml", "--port", "/dev/null"], "--port"),
-    "trace-malformed-pose": (["trace", "--pose", "x"], "--pose"),
     "bench-zero-runs": (["bench", "--runs", "0"], "--runs"),
 }
 
@@ -121,6 +120,19 @@ def test_a_failure_exits_1_with_one_line_naming_the_culprit(args: list[str], nam
     assert len(lines) == 1, done.stderr
     assert named in lines[0]
     assert "Traceback" not in done.stderr
+
+
+INPUT_ERRORS = {
+    "trace-malformed-pose": (["trace", "--pose", "x"], "--pose"),
+}
+
+
+@pytest.mark.parametrize(("args", "named"), INPUT_ERRORS.values(), ids=INPUT_ERRORS.keys())
+def test_an_input_error_exits_2_with_one_line_naming_it(args: list[str], named: str) -> None:
+    done = ledloc(*args)
+    assert done.returncode == 2 and not done.stdout
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and named in lines[0], done.stderr
 
 
 # ------------------------------------------------------------------------------------ localize

@@ -49,6 +49,7 @@ if TYPE_CHECKING:
     from ledloc.faults.plan import FaultPlan
 
 FAILED = 1           # a failure, reported in one line
+USAGE = 2            # a bad option or input (argparse's own status)
 NOT_LOCALIZED = 2    # localize: the fix ran, the robot was not localized
 BAD_PLAN = 2         # localize: the fault plan file is malformed (argparse's status for a bad option)
 DEFAULT_SEED = 0     # the emulated bench's seed without --seed or a fault plan
@@ -56,6 +57,7 @@ SERVE_STEP_S = 0.05  # a paced run returns to Python this often, so Ctrl-C is ha
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # Ctrl-C, kill, its terminal closing
 STDIN_FD = 0
 CONTROL_CHUNK = 4096  # bytes of stdin read at a time
+TRACE_VCD, TRACE_RADIO_LOG = Path("build/trace/locate.vcd"), Path("build/trace/locate.asc")
 
 
 class CliError(RuntimeError):
@@ -202,27 +204,48 @@ def cmd_localize(args: argparse.Namespace) -> int:
     return 0 if all(r.fix.ok for r in reports) else NOT_LOCALIZED
 
 
+def output_files(*paths: tuple[Path, Path | None]) -> None:
+    """Output files' folders, each (path, its default): a default one is made; one the user named
+    must exist (a typo would otherwise leave the output where nobody looks). All are checked before
+    any is made."""
+    for path, default in paths:
+        if path != default and not path.parent.is_dir():
+            raise CliError(f"{path}: the folder {path.parent} does not exist (make it first)", USAGE)
+    for path, _ in paths:
+        path.parent.mkdir(parents=True, exist_ok=True)
+
+
 def cmd_trace(args: argparse.Namespace) -> int:
     from ledloc.commands.localize import Report, check_against_reference, table
-    from ledloc.commands.trace import recording
+    from ledloc.commands.trace import TraceOutputError, check_suffixes, recording
     from ledloc.runs.poses import default_pose, parse_pose
 
     args.seed = bench_seed(args)
     board = load_board(args.board)
     try:
         pose = parse_pose(args.pose) if args.pose else default_pose(board)
-    except ValueError as exc:
-        raise CliError(str(exc)) from None
+        check_suffixes(args.vcd, args.radio_log)
+    except (ValueError, TraceOutputError) as exc:
+        raise CliError(str(exc), USAGE) from None
+    window = (args.start, args.end)
+    if any(t is not None and t < 0 for t in window) or None not in window and args.start >= args.end:
+        raise CliError(f"--from {args.start} --to {args.end}: a window of simulated time wants "
+                       "0 <= --from < --to", USAGE)
+    output_files((args.vcd, TRACE_VCD), (args.radio_log, TRACE_RADIO_LOG))
     with emulated_scanner(board, seed=args.seed) as (bench, client):
         bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
-        with recording(bench, board, args.vcd, args.radio_log) as rec:
-            start = bench.now
-            fix = locate(client, board, args.strategy, args.estimator, trace=True)
-            elapsed = bench.now - start
+        try:
+            with recording(bench, board, args.vcd, args.radio_log, window) as rec:
+                start = bench.now
+                fix = locate(client, board, args.strategy, args.estimator, trace=True)
+                elapsed = bench.now - start
+        except TraceOutputError as exc:
+            raise CliError(str(exc), USAGE) from None
     report = Report(board, fix, pose, check_against_reference(board, pose, fix, elapsed))
     print(table(report) + "\n")
-    print(f"vcd        {rec.vcd} ({rec.signals} signals, {elapsed:.3f} s simulated)")
-    print(f"radio log  {rec.radio_log} ({rec.packets} packets)")
+    print(f"fix        {start:.6f} to {start + elapsed:.6f} s simulated (since the bench started)")
+    print(f"vcd        {rec.vcd} ({rec.signals} signals, {rec.start_s:.6f} to {rec.end_s:.6f} s)")
+    print(f"radio log  {rec.radio_log} ({rec.packets} packets, same time base)")
     return 0 if fix.ok else NOT_LOCALIZED
 
 
@@ -439,10 +462,15 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trace", help="record one fix to a VCD and a python-can log of the radio traffic")
     common(p)
     fix_options(p)
-    p.add_argument("--vcd", type=Path, default=Path("build/trace/locate.vcd"),
-                   help="the VCD to write (default build/trace/locate.vcd)")
-    p.add_argument("--radio-log", type=Path, default=Path("build/trace/locate.asc"),
-                   help="the python-can log to write, .asc or .blf (default build/trace/locate.asc)")
+    p.add_argument("--vcd", type=Path, default=TRACE_VCD,
+                   help=f"the VCD to write, .vcd or .vcd.gz (default {TRACE_VCD}; another folder must exist)")
+    p.add_argument("--radio-log", type=Path, default=TRACE_RADIO_LOG,
+                   help=f"the python-can log to write, .asc or .blf (default {TRACE_RADIO_LOG})")
+    p.add_argument("--from", dest="start", type=float, metavar="S",
+                   help="write from this simulated time on (seconds since the bench started; default: "
+                        "the fix's start)")
+    p.add_argument("--to", dest="end", type=float, metavar="S",
+                   help="write up to this simulated time (default: the fix's end)")
     p.set_defaults(func=cmd_trace)
 
     p = sub.add_parser("study", help="the paper's simulation study (section 4, Figs. 19-22)")

@@ -3,7 +3,10 @@ radio signals and as a python-can log (ASC or BLF by the file's suffix) of every
 
 The VCD holds the scanner's bus, latch clocks, decoder enable and address, the eight column lines
 (ledloc.emu.wiring.display_signals) and, per board, the radio's pins and the SPI bytes each way
-(ledloc.emu.wiring.radio_signals); times are simulated nanoseconds.
+(ledloc.emu.wiring.radio_signals); the SPI pins' edges are derived from the bytes (ledloc.emu.spi).
+Both files share one time base: simulated time since the bench started (nanoseconds in the VCD,
+seconds in the log, whose measurement starts at 0 with an event naming the recorded interval). A
+window (start_s, end_s) keeps only that interval of both.
 """
 
 from __future__ import annotations
@@ -16,10 +19,25 @@ from pathlib import Path
 import can
 
 from ledloc.board.description import Board
-from ledloc.emu.bench import Bench
+from ledloc.emu.bench import NS_PER_S, Bench, to_ns
 from ledloc.emu.canbus import AirBus
 from ledloc.emu.vcd import VcdRecorder
 from ledloc.emu.wiring import display_signals, radio_signals
+
+RADIO_LOG_SUFFIXES = (".asc", ".blf")  # python-can writers whose readers give the timestamps back
+VCD_SUFFIXES = (".vcd", ".vcd.gz")
+
+
+class TraceOutputError(ValueError):
+    """An output the trace cannot write: an unknown suffix, or a window outside the recording."""
+
+
+def check_suffixes(vcd: Path, radio_log: Path) -> None:
+    if not vcd.name.endswith(VCD_SUFFIXES):
+        raise TraceOutputError(f"{vcd}: a VCD is written as {' or '.join(VCD_SUFFIXES)}")
+    if radio_log.suffix.lower() not in RADIO_LOG_SUFFIXES:
+        raise TraceOutputError(f"{radio_log}: the radio log is written as "
+                               f"{' or '.join(RADIO_LOG_SUFFIXES)} (python-can's ASC or BLF)")
 
 
 @dataclass
@@ -28,26 +46,53 @@ class Recording:
     radio_log: Path
     signals: int = 0
     packets: int = 0
+    start_s: float = 0.0  # the interval written, simulated seconds since the bench started
+    end_s: float = 0.0
+
+
+def _window(start_ns: int, end_ns: int, window: tuple[float | None, float | None]) -> tuple[int, int]:
+    """The recording [start_ns, end_ns] cut to the window (simulated s; None: that end open)."""
+    lo, hi = window
+    start = start_ns if lo is None else max(start_ns, to_ns(lo))
+    end = end_ns if hi is None else min(end_ns, to_ns(hi))
+    if start >= end:
+        raise TraceOutputError(f"the window {lo}..{hi} s misses the recording, which ran from "
+                               f"{start_ns / NS_PER_S:.6f} to {end_ns / NS_PER_S:.6f} s simulated")
+    return start, end
 
 
 @contextmanager
-def recording(bench: Bench, board: Board, vcd: Path, radio_log: Path) -> Iterator[Recording]:
-    """Record everything from now until the block ends, then write both files."""
-    for path in (vcd, radio_log):
-        path.parent.mkdir(parents=True, exist_ok=True)
+def recording(bench: Bench, board: Board, vcd: Path, radio_log: Path,
+              window: tuple[float | None, float | None] = (None, None)) -> Iterator[Recording]:
+    """Record everything from now until the block ends, then write both files (the window of it)."""
+    check_suffixes(vcd, radio_log)
     signals = display_signals(board) + radio_signals(board)
     recorder = VcdRecorder(bench, signals)
     bus = AirBus(bench)
     result = Recording(vcd, radio_log, signals=len(signals))
     try:
         yield result
-    finally:
-        logger = can.Logger(str(radio_log))
-        try:
-            while (msg := bus.recv(timeout=0)) is not None:
+    finally:  # a fix that failed is recorded too: that is when the trace is wanted
+        _write(recorder, bus, result, board, window)
+
+
+def _write(recorder: VcdRecorder, bus: AirBus, result: Recording, board: Board,
+           window: tuple[float | None, float | None]) -> None:
+    messages = []
+    while (msg := bus.recv(timeout=0)) is not None:
+        messages.append(msg)
+    bus.shutdown()
+    start, end = _window(recorder.start_ns, recorder.bench.now_ns, window)
+    result.start_s, result.end_s = start / NS_PER_S, end / NS_PER_S
+    logger = can.Logger(str(result.radio_log))
+    try:
+        # the first event sets the log's origin: 0, the bench's start, as in the VCD
+        logger.log_event(f"ledloc trace, board {board.revision}: simulated seconds since the bench started; "
+                         f"recorded {result.start_s:.9f} to {result.end_s:.9f}", 0.0)
+        for msg in messages:
+            if result.start_s <= msg.timestamp <= result.end_s:
                 logger(msg)
                 result.packets += 1
-        finally:
-            logger.stop()
-            bus.shutdown()
-        recorder.write(vcd, comment=f"ledloc trace, board {board.revision}")
+    finally:
+        logger.stop()
+    recorder.write(result.vcd, comment=f"ledloc trace, board {board.revision}", start_ns=start, end_ns=end)

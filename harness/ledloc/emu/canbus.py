@@ -8,11 +8,14 @@ Every packet that goes on the air becomes one CAN FD message when the bench has 
 - channel: the RF channel (2400 + n MHz);
 - arbitration_id (29-bit extended): bits 0..23 the first three address bytes (LSByte first, as in
   TX_ADDR), bits 24..25 the PID, bit 26 NO_ACK, bit 27 "an auto-ACK", bit 28 "CRC bad" (corrupted);
-- data: the payload (≤ 32 bytes);
+- data: the payload's length (one byte), the payload (≤ 32 bytes), then zeros up to the next CAN FD
+  data length (0..8, 12, 16, 20, 24, 32, 48: an nRF24 payload of 10 or 30 bytes is none of them), so
+  every message has data (a zero-length one would read back from an ASC log as a remote frame) and
+  python-can's readers take it back without a length mismatch;
 - error_state_indicator: the fault plan kept it from every receiver (dropped).
-send() maps a message back to a packet: the remaining address bytes are those of the bench's radio
-addresses (`addresses=`) that share the first three, so an injected ID with unknown low bytes makes
-a packet no radio of the bench accepts.
+send() maps a message back to a packet (its first data byte the payload length): the remaining
+address bytes are those of the bench's radio addresses (`addresses=`) that share the first three,
+so an injected ID with unknown low bytes makes a packet no radio of the bench accepts.
 """
 
 from __future__ import annotations
@@ -22,11 +25,13 @@ import threading
 from typing import Any
 
 import can
+from can.util import dlc2len, len2dlc
 
-from ledloc.emu.air import AirRecord, Packet
+from ledloc.emu.air import MAX_PAYLOAD, AirRecord, Packet
 from ledloc.emu.bench import Bench
 
 ADDRESS_ID_BYTES = 3
+LENGTH_BYTES = 1  # data[0]: the payload's true length
 PID_SHIFT, NO_ACK_BIT, ACK_BIT, CRC_BAD_BIT = 24, 26, 27, 28
 DEFAULT_RATE_KBPS = 1000
 
@@ -35,8 +40,19 @@ def message_of(record: AirRecord) -> can.Message:
     p = record.packet
     ident = int.from_bytes(p.address[:ADDRESS_ID_BYTES], "little") | (p.pid & 3) << PID_SHIFT
     ident |= int(p.no_ack) << NO_ACK_BIT | int(p.ack) << ACK_BIT | int(not p.crc_ok) << CRC_BAD_BIT
+    data = bytes([len(p.payload)]) + p.payload
+    data += bytes(dlc2len(len2dlc(len(data))) - len(data))
     return can.Message(timestamp=record.end_ns / 1e9, arbitration_id=ident, is_extended_id=True, is_fd=True,
-                       data=p.payload, channel=p.channel, error_state_indicator=record.dropped, is_rx=True)
+                       data=data, channel=p.channel, error_state_indicator=record.dropped, is_rx=True)
+
+
+def payload_of(msg: can.Message) -> bytes:
+    """The packet's payload in a message of message_of's mapping."""
+    data = bytes(msg.data)
+    if not data or data[0] > min(len(data) - LENGTH_BYTES, MAX_PAYLOAD):
+        raise ValueError(f"message {msg.arbitration_id:#x}: its first data byte is the payload's length, "
+                         f"at most {MAX_PAYLOAD} and the bytes that follow it (data: {data.hex() or 'none'})")
+    return data[LENGTH_BYTES:LENGTH_BYTES + data[0]]
 
 
 def packet_of(msg: can.Message, addresses: list[bytes], rate_kbps: int) -> Packet:
@@ -44,7 +60,7 @@ def packet_of(msg: can.Message, addresses: list[bytes], rate_kbps: int) -> Packe
     low = (ident & 0xFFFFFF).to_bytes(ADDRESS_ID_BYTES, "little")
     address = next((a for a in addresses if a[:ADDRESS_ID_BYTES] == low), low)
     return Packet(channel=int(msg.channel or 0), rate_kbps=rate_kbps, address=address,
-                  payload=bytes(msg.data), pid=ident >> PID_SHIFT & 3, no_ack=bool(ident >> NO_ACK_BIT & 1),
+                  payload=payload_of(msg), pid=ident >> PID_SHIFT & 3, no_ack=bool(ident >> NO_ACK_BIT & 1),
                   ack=bool(ident >> ACK_BIT & 1), crc_ok=not (ident >> CRC_BAD_BIT & 1))
 
 

@@ -90,12 +90,14 @@ RADIO_PIN_SIGNALS = ("radio_csn", "radio_ce", "spi_sck", "spi_mosi", "spi_miso",
 
 def radio_signals(board: Board) -> list[Signal]:
     """What a radio VCD shows, per board: the nRF24L01+ pins the board file names (CSN, CE, SCK,
-    MOSI, MISO, IRQ) and the SPI bytes each way (simavr's SPI IRQs carry one byte per transfer)."""
+    MOSI, MISO, IRQ; SCK, MOSI and MISO derived from the SPI bytes, ledloc.emu.spi) and the SPI bytes
+    each way (simavr's SPI IRQs carry one byte per transfer)."""
     signals = []
     for c in board.controllers:
         for pin in RADIO_PIN_SIGNALS:
             if pin in c.pins:
-                signals.append(Signal(f"{c.role}_{pin}", (f"{c.role}.{c.pins[pin]}",)))
+                spi = pin.removeprefix("spi_") if pin.startswith("spi_") else ""
+                signals.append(Signal(f"{c.role}_{pin}", (f"{c.role}.{c.pins[pin]}",), spi=spi))
         signals.append(Signal(f"{c.role}_spi_out", (f"{c.role}.SPI_OUTPUT",), value_bits=8))
         signals.append(Signal(f"{c.role}_spi_in", (f"{c.role}.SPI_INPUT",), value_bits=8))
     return signals
