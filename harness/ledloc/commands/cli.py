@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING
 
 from ledloc.board.description import Board, BoardError, load_board
 from ledloc.build import BuildError
-from ledloc.emu.bench import Bench, BenchError
+from ledloc.emu.bench import Bench, BenchError, FirmwareMismatch
 from ledloc.host.client import ProtocolError, ReplyTimeout, ScannerClient
 from ledloc.host.locate import DEFAULT_STRATEGY, ESTIMATORS, ROBOT_RECOVERIES_MAX, STRATEGIES, locate
 from ledloc.host.ports import PortUnavailable, open_real_port
@@ -259,6 +259,28 @@ def _numbers(text: str, kind: type, option: str) -> tuple:
     return values
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    from ledloc.commands.run import parse_duration, run_image, unescape
+
+    args.seed = bench_seed(args)
+    board = load_board(args.board)
+    try:
+        timeout = parse_duration(args.timeout)
+    except ValueError as exc:
+        raise CliError(str(exc), USAGE) from None
+    if not args.image.is_file():
+        raise CliError(f"{args.image}: no such image", USAGE)
+    try:
+        outcome = run_image(board, args.role, args.image, timeout, args.expect_text, args.fail_text,
+                            unescape(args.input or ""), args.seed, echo=sys.stdout)
+    except FirmwareMismatch as exc:
+        raise CliError(str(exc).splitlines()[0], USAGE) from None
+    if outcome.output and not outcome.output.endswith(b"\n"):
+        print(flush=True)  # the verdict on a line of its own
+    print(f"ledloc run: {outcome.reason} (t={outcome.t_s:.6f} s simulated)", file=sys.stderr)
+    return 0 if outcome.ok else FAILED
+
+
 def cmd_study(args: argparse.Namespace) -> int:
     from ledloc.commands.study import Plan, plot, run_study, summary, write_csv
 
@@ -472,6 +494,25 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--to", dest="end", type=float, metavar="S",
                    help="write up to this simulated time (default: the fix's end)")
     p.set_defaults(func=cmd_trace)
+
+    p = sub.add_parser("run", help="one image on the emulated bench, judged by its UART output",
+                       description="Run IMAGE as ROLE on the board's rig (the other board runs the board's "
+                                   "own build) and judge it by the role's UART, which is echoed on stdout. "
+                                   "Exit 0: the expected text appeared (or, without --expect-text, the "
+                                   "timeout passed); 1: the fail text appeared, the expected text did not "
+                                   "within the timeout, or the board crashed; 2: a bad option or image; "
+                                   "3: the emulator or the toolchain is missing.")
+    common(p)
+    p.add_argument("image", type=Path, help="the ELF to run (built for the board and the role)")
+    p.add_argument("--role", choices=("scanner", "robot"), default="scanner",
+                   help="which board IMAGE is (default scanner)")
+    p.add_argument("--timeout", default="1s",
+                   help="simulated time to run at most: 2s, 500ms, 250us, or a bare number of ms (default 1s)")
+    p.add_argument("--expect-text", metavar="TEXT", help="succeed as soon as the UART output contains TEXT")
+    p.add_argument("--fail-text", metavar="TEXT", help="fail as soon as the UART output contains TEXT")
+    p.add_argument("--input", metavar="TEXT",
+                   help="write TEXT to the board's UART at the start (\\n, \\r, \\t escapes), e.g. 'ID\\n'")
+    p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("study", help="the paper's simulation study (section 4, Figs. 19-22)")
     p.add_argument("--board", default="rev-a", help="board revision or board file (default rev-a)")
