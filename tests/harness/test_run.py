@@ -66,7 +66,8 @@ def test_no_expected_text_runs_the_whole_timeout_and_exits_0(board: Board, image
 
 
 def test_a_crashing_image_exits_1(board: Board) -> None:
-    done = ledloc_run(str(built_test_image(board, "crash_badop")), "--board", str(board.path), "--timeout", "1s")
+    crashing = built_test_image(board, "crash_badop")
+    done = ledloc_run(str(crashing), "--board", str(board.path), "--timeout", "1s")
     assert done.returncode == 1 and "crashed" in done.stderr, done.stderr
 
 

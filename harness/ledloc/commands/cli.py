@@ -507,7 +507,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--role", choices=("scanner", "robot"), default="scanner",
                    help="which board IMAGE is (default scanner)")
     p.add_argument("--timeout", default="1s",
-                   help="simulated time to run at most: 2s, 500ms, 250us, or a bare number of ms (default 1s)")
+                   help="simulated time to run at most: 2s, 500ms, 250us, a bare number is ms (default 1s)")
     p.add_argument("--expect-text", metavar="TEXT", help="succeed as soon as the UART output contains TEXT")
     p.add_argument("--fail-text", metavar="TEXT", help="fail as soon as the UART output contains TEXT")
     p.add_argument("--input", metavar="TEXT",

@@ -41,7 +41,8 @@ class Outcome:
 
 
 def run_image(board: Board, role: str, image: Path, timeout_s: float, expect: str | None = None,
-              fail: str | None = None, send: bytes = b"", seed: int = 0, echo: TextIO | None = None) -> Outcome:
+              fail: str | None = None, send: bytes = b"", seed: int = 0,
+              echo: TextIO | None = None) -> Outcome:
     """Run `image` as `role` until a text or the timeout decides (see the module docstring)."""
     build_emulator()
     images = build_firmware(board)
