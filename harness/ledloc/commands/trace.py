@@ -16,11 +16,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-import can
-
 from ledloc.board.description import Board
 from ledloc.emu.bench import NS_PER_S, Bench, to_ns
-from ledloc.emu.canbus import AirBus
+from ledloc.emu.canbus import AirBus, write_log
 from ledloc.emu.vcd import VcdRecorder
 from ledloc.emu.wiring import display_signals, radio_signals
 
@@ -84,15 +82,8 @@ def _write(recorder: VcdRecorder, bus: AirBus, result: Recording, board: Board,
     bus.shutdown()
     start, end = _window(recorder.start_ns, recorder.bench.now_ns, window)
     result.start_s, result.end_s = start / NS_PER_S, end / NS_PER_S
-    logger = can.Logger(str(result.radio_log))
-    try:
-        # the first event sets the log's origin: 0, the bench's start, as in the VCD
-        logger.log_event(f"ledloc trace, board {board.revision}: simulated seconds since the bench started; "
-                         f"recorded {result.start_s:.9f} to {result.end_s:.9f}", 0.0)
-        for msg in messages:
-            if result.start_s <= msg.timestamp <= result.end_s:
-                logger(msg)
-                result.packets += 1
-    finally:
-        logger.stop()
+    note = (f"ledloc trace, board {board.revision}: simulated seconds since the bench started; "
+            f"recorded {result.start_s:.9f} to {result.end_s:.9f}")
+    result.packets = write_log(result.radio_log, [m for m in messages if start <= to_ns(m.timestamp) <= end],
+                               note)
     recorder.write(result.vcd, comment=f"ledloc trace, board {board.revision}", start_ns=start, end_ns=end)

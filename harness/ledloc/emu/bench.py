@@ -118,6 +118,8 @@ class Bench:
         self._actions: list[TimedAction] = []
         self._action_order = itertools.count()
         self._run_hooks: list[RunHooks] = []
+        # called with (board, "to-board" | "from-board", bytes) on every host write and read of a UART
+        self.uart_taps: list[Callable[[str, str, bytes], None]] = []
         self.id = id(self)
         _BENCHES[self.id] = self
 
@@ -325,10 +327,15 @@ class Bench:
     # -- UART ------------------------------------------------------------------------------------
     def uart_write(self, board: str, data: bytes) -> None:
         self._check(self._lib.lle_uart_write(self._h, self.index(board), data, len(data)))
+        for tap in self.uart_taps:
+            tap(board, "to-board", data)
 
     def uart_read(self, board: str, max_bytes: int = 1 << 16) -> bytes:
         buf = ctypes.create_string_buffer(max_bytes)
         n = self._lib.lle_uart_read(self._h, self.index(board), buf, max_bytes)
+        if n:
+            for tap in self.uart_taps:
+                tap(board, "from-board", buf.raw[:n])
         return buf.raw[:n]
 
     def uart_available(self, board: str) -> int:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import queue
 import threading
+from pathlib import Path
 from typing import Any
 
 import can
@@ -62,6 +63,20 @@ def packet_of(msg: can.Message, addresses: list[bytes], rate_kbps: int) -> Packe
     return Packet(channel=int(msg.channel or 0), rate_kbps=rate_kbps, address=address,
                   payload=payload_of(msg), pid=ident >> PID_SHIFT & 3, no_ack=bool(ident >> NO_ACK_BIT & 1),
                   ack=bool(ident >> ACK_BIT & 1), crc_ok=not (ident >> CRC_BAD_BIT & 1))
+
+
+def write_log(path: Path, messages: list[can.Message], note: str) -> int:
+    """A python-can log (its writer by the suffix: ASC, BLF) of the messages whose first event, the
+    note, is at 0: the bench's start, so its times are simulated seconds as the VCD's. Returns the
+    messages written."""
+    logger = can.Logger(str(path))
+    try:
+        logger.log_event(note, 0.0)  # the first event sets the log's origin
+        for msg in messages:
+            logger(msg)
+    finally:
+        logger.stop()
+    return len(messages)
 
 
 class AirBus(can.BusABC):

@@ -9,10 +9,18 @@ default (see `resolve`).
   --bench-seed=N       seed of the emulated bench (default 0)
 
 Fixtures: `ledloc_settings`, `board`, `firmware`, `bench` (emulated only), `scanner_port` (a pyserial
-port either way), `scanner` (the host client). Tests marked `emulator_only` need white-box access to
-the emulated bench and are skipped against real hardware. The report header names the board, bench,
-bench seed and hypothesis profile; under pytest-xdist every worker runs with the same ones (one
-bench per test or module, its own ptys; nothing is shared between workers but the build lock).
+port either way), `scanner` (the host client), `dut` (each board's UART with expect(pattern, timeout),
+ledloc.testing.dut), `vcd_recorder` (a VCD recorder of the display and radio signals on the bench).
+
+A test on the `bench` fixture that fails leaves its artefacts (ledloc.testing.artefacts) under
+--artefacts (default build/artefacts)/<test id>/, named in the failure report: each board's UART
+log, the host transcript, the radio log and, with a recorder attached (`vcd_recorder`, or
+--ledloc-vcd for every bench), a VCD of the last simulated interval.
+
+Tests marked `emulator_only` need white-box access to the emulated bench and are skipped against
+real hardware. The report header names the board, bench, bench seed and hypothesis profile; under
+pytest-xdist every worker runs with the same ones (one bench per test or module, its own ptys;
+nothing is shared between workers but the build lock).
 """
 
 from __future__ import annotations
@@ -29,9 +37,13 @@ from ledloc.board.description import Board, load_board
 from ledloc.build import build_emulator, build_firmware
 from ledloc.emu.bench import Bench
 from ledloc.emu.serial import EmulatedSerial
+from ledloc.emu.vcd import VcdRecorder
+from ledloc.emu.wiring import display_signals, radio_signals
 from ledloc.host.client import ScannerClient
 from ledloc.host.ports import PortUnavailable, open_real_port
 from ledloc.runs.bringup import emulated_bench
+from ledloc.testing.artefacts import UartRing, folder_for, write_artefacts
+from ledloc.testing.dut import Dut
 from ledloc.testing.examples import BASE_MAX_EXAMPLES, DEV_EXAMPLES_FACTOR
 
 # name: (environment variable, default, help)
@@ -50,6 +62,10 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         group.addoption(flag, dest=f"ledloc_{name}", default=None,
                         help=f"{help_text} (env {env}, ini ledloc_{name}, default {default!r})")
         parser.addini(f"ledloc_{name}", help_text, default=None)
+    group.addoption("--artefacts", dest="ledloc_artefacts", default=None, metavar="DIR",
+                    help="where a failed test's artefacts go, one folder per test (default build/artefacts)")
+    group.addoption("--ledloc-vcd", dest="ledloc_vcd", action="store_true",
+                    help="attach a VCD recorder to every bench, for the artefacts of a failed test")
 
 
 # Hypothesis profiles: `ci` is reproducible (derandomized: the same examples every run, so a CI
@@ -140,11 +156,63 @@ def firmware(board: Board, ledloc_settings: Settings) -> dict[str, Path]:
     return build_firmware(board)
 
 
+@dataclass
+class Watched:
+    """A test's bench and what its artefacts are made of, if it fails."""
+
+    bench: Bench
+    ring: UartRing
+    recorder: VcdRecorder | None = None
+
+
+WATCHED = pytest.StashKey[Watched]()
+
+
 @pytest.fixture
-def bench(board: Board, firmware: dict[str, Path], ledloc_settings: Settings) -> Iterator[Bench]:
+def bench(request: pytest.FixtureRequest, board: Board, firmware: dict[str, Path],
+          ledloc_settings: Settings) -> Iterator[Bench]:
     """A fresh emulated bench: both boards and the display chips, booted."""
     with emulated_bench(board, firmware, seed=ledloc_settings.seed) as b:
+        watched = request.node.stash[WATCHED] = Watched(b, UartRing(b))
+        if request.config.getoption("ledloc_vcd"):
+            watched.recorder = VcdRecorder(b, display_signals(board) + radio_signals(board))
         yield b
+
+
+@pytest.fixture
+def vcd_recorder(request: pytest.FixtureRequest, bench: Bench, board: Board) -> VcdRecorder:
+    """A VCD recorder of the display and radio signals from now on; a failed test's artefacts get
+    the last simulated interval of it."""
+    watched = request.node.stash[WATCHED]
+    if watched.recorder is None:
+        watched.recorder = VcdRecorder(bench, display_signals(board) + radio_signals(board))
+    return watched.recorder
+
+
+@pytest.fixture
+def dut(bench: Bench) -> Dut:
+    """Each board's UART with expect(pattern, timeout) in simulated time: dut.scanner, dut.robot."""
+    return Dut(bench)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Iterator[None]:
+    outcome = yield
+    report = outcome.get_result()
+    watched = item.stash.get(WATCHED, None)
+    if watched is None or not report.failed or report.when not in ("setup", "call"):
+        return
+    root = Path(item.config.getoption("ledloc_artefacts") or item.config.rootpath / "build" / "artefacts")
+    folder = folder_for(root, item.nodeid)
+    try:
+        files = write_artefacts(folder, watched.bench, watched.ring, watched.recorder)
+        text = f"in {folder}: " + ", ".join(p.name for p in files)
+    except Exception as exc:  # noqa: BLE001 - the report must survive a bench that cannot tell more
+        text = f"could not be written to {folder}: {exc}"
+    if hasattr(report.longrepr, "addsection"):  # in the failure's own report
+        report.longrepr.addsection("ledloc artefacts", text)
+    else:
+        report.sections.append(("ledloc artefacts", text))
 
 
 @pytest.fixture
