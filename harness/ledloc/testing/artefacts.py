@@ -10,9 +10,9 @@ and the VCD's watches exist only where a test or --ledloc-vcd asked for them.
 
 from __future__ import annotations
 
+import heapq
 import re
 from collections import deque
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from ledloc.emu.bench import NS_PER_S, Bench
@@ -25,37 +25,37 @@ VCD_LAST_S = 0.2         # the simulated interval before the failure a VCD cover
 DIRECTIONS = {"to-board": ">", "from-board": "<"}
 
 
-@dataclass
 class UartRing:
-    """The last RING_BYTES a bench's boards sent and were sent, as (t_ns, board, direction, bytes)."""
+    """At least the last RING_BYTES each board sent and was sent, per (board, direction), as
+    (t_ns, bytes); trimmed when twice that, so a tap costs an append and a sum."""
 
-    bench: Bench
-    chunks: deque[tuple[int, str, str, bytes]] = field(default_factory=deque)
-    _sizes: dict[tuple[str, str], int] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        self.bench.uart_taps.append(self.tap)
+    def __init__(self, bench: Bench):
+        self.bench = bench
+        self._rings: dict[tuple[str, str], deque[tuple[int, bytes]]] = {}
+        self._sizes: dict[tuple[str, str], int] = {}
+        bench.uart_taps.append(self.tap)
 
     def tap(self, board: str, direction: str, data: bytes) -> None:
-        self.chunks.append((self.bench.now_ns, board, direction, data))
         key = (board, direction)
-        self._sizes[key] = self._sizes.get(key, 0) + len(data)
-        while self._sizes[key] > RING_BYTES:
-            for i, (_, b, d, old) in enumerate(self.chunks):
-                if (b, d) == key:
-                    del self.chunks[i]
-                    self._sizes[key] -= len(old)
-                    break
+        ring = self._rings.get(key)
+        if ring is None:
+            ring = self._rings[key] = deque()
+            self._sizes[key] = 0
+        ring.append((self.bench.now_ns, data))
+        self._sizes[key] += len(data)
+        if self._sizes[key] > 2 * RING_BYTES:
+            while self._sizes[key] - len(ring[0][1]) >= RING_BYTES:
+                self._sizes[key] -= len(ring.popleft()[1])
 
     def output(self, board: str) -> bytes:
-        return b"".join(data for _, b, d, data in self.chunks if b == board and d == "from-board")
+        return b"".join(data for _, data in self._rings.get((board, "from-board"), ()))
 
     def transcript(self, board: str) -> str:
         """One line per line sent each way: '<t s> > ID' (host to board), '<t s> < OK ID ...'."""
+        chunks = heapq.merge(*[[(t, i, d, data) for t, data in self._rings.get((board, d), ())]
+                               for i, d in enumerate(DIRECTIONS)])  # a write before a read at one instant
         lines, partial = [], {d: b"" for d in DIRECTIONS}
-        for t, b, d, data in self.chunks:
-            if b != board:
-                continue
+        for _, t, d, data in chunks:
             *whole, partial[d] = (partial[d] + data).split(b"\n")
             lines += [f"{t / NS_PER_S:.6f} {DIRECTIONS[d]} {w.decode(errors='replace').rstrip()}"
                       for w in whole]
