@@ -55,7 +55,7 @@ class UartRing:
         chunks = heapq.merge(*[[(t, i, d, data) for t, data in self._rings.get((board, d), ())]
                                for i, d in enumerate(DIRECTIONS)])  # a write before a read at one instant
         lines, partial = [], {d: b"" for d in DIRECTIONS}
-        for _, t, d, data in chunks:
+        for t, _, d, data in chunks:
             *whole, partial[d] = (partial[d] + data).split(b"\n")
             lines += [f"{t / NS_PER_S:.6f} {DIRECTIONS[d]} {w.decode(errors='replace').rstrip()}"
                       for w in whole]
