@@ -33,7 +33,7 @@ import signal
 import stat
 import sys
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -50,6 +50,7 @@ if TYPE_CHECKING:
 
 FAILED = 1           # a failure, reported in one line
 USAGE = 2            # a bad option or input (argparse's own status)
+ENVIRONMENT = 3      # the machine lacks something: a port, a tool, a permission
 NOT_LOCALIZED = 2    # localize: the fix ran, the robot was not localized
 BAD_PLAN = 2         # localize: the fault plan file is malformed (argparse's status for a bad option)
 DEFAULT_SEED = 0     # the emulated bench's seed without --seed or a fault plan
@@ -412,10 +413,27 @@ def cmd_emulate(args: argparse.Namespace) -> int:
 
     for signum in STOP_SIGNALS:
         signal.signal(signum, on_signal)
+    if args.link is not None and (os.path.lexists(args.link) or not args.link.parent.is_dir()):
+        raise CliError(f"--link {args.link}: " + ("exists already (the link is made new and removed at "
+                       "exit)" if os.path.lexists(args.link) else f"the folder {args.link.parent} does not "
+                       "exist"), USAGE)
     channel = ControlChannel(STDIN_FD)
-    with emulated_bench(board, seed=args.seed) as bench:
+    with emulated_bench(board, seed=args.seed) as bench, ExitStack() as serving:
         path = bench.open_pty("scanner")
         print(f"scanner UART on {path} ({board.scanner.uart_baud} 8N1); Ctrl-C stops", flush=True)
+        if args.link is not None:
+            os.symlink(path, args.link)
+            serving.callback(args.link.unlink, missing_ok=True)
+            print(f"link {args.link} -> {path} (removed at exit)", flush=True)
+        if args.rfc2217 is not None:
+            from ledloc.host.rfc2217 import Rfc2217Server
+
+            try:
+                server = Rfc2217Server(path, args.rfc2217)
+            except OSError as exc:
+                raise CliError(f"--rfc2217 {args.rfc2217}: {exc.strerror or exc}", ENVIRONMENT) from None
+            serving.callback(server.close)
+            print(f"RFC 2217 server on rfc2217://127.0.0.1:{server.port} (this machine only)", flush=True)
         if args.gdb:
             target, _, port = args.gdb.partition(":")
             try:
@@ -565,6 +583,11 @@ def _parser() -> argparse.ArgumentParser:
     common(p)
     p.add_argument("--fast", action="store_true", help="run as fast as possible, not paced to the wall clock")
     p.add_argument("--duration", type=float, help="stop after this many simulated seconds")
+    p.add_argument("--link", type=Path, metavar="PATH",
+                   help="also a symlink PATH to the pty, a fixed name for tools (made new, removed at exit)")
+    p.add_argument("--rfc2217", type=int, metavar="PORT",
+                   help="also serve the UART with RFC 2217 on 127.0.0.1:PORT (0: a free port; pyserial's "
+                        "rfc2217://127.0.0.1:PORT)")
     p.add_argument("--gdb", metavar="BOARD[:PORT]",
                    help="a GDB remote stub on 127.0.0.1 for BOARD (scanner or robot); the bench waits for "
                         "avr-gdb, and simulated time stops while it holds the board")
