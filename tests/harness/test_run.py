@@ -16,7 +16,7 @@ from ledloc.build import build_firmware
 from ledloc.build import test_image as built_test_image
 from ledloc.paths import REPO_ROOT
 
-pytestmark = pytest.mark.emulator_only
+pytestmark = pytest.mark.emulator_only("the emulator, to run an image on")
 TIMEOUT_S = 120
 
 

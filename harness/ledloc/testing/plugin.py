@@ -88,6 +88,16 @@ def pytest_configure(config: pytest.Config) -> None:
         profile = "ci" if os.environ.get("CI") else "dev"
         settings.load_profile(profile)
     config.stash[PROFILE_KEY] = profile
+    check_bench_options(config)
+
+
+def check_bench_options(config: pytest.Config) -> None:
+    """The bench options, checked once at start-up: a bad one is one usage error, not one per test."""
+    bench, port = resolve(config, "bench"), resolve(config, "port")
+    if bench not in ("emu", "serial"):
+        raise pytest.UsageError(f"--bench must be emu or serial, not {bench!r}")
+    if bench == "serial" and not port:
+        raise pytest.UsageError("--bench=serial needs --port (or LEDLOC_PORT), e.g. /dev/ttyACM0")
 
 
 def _seeds(config: pytest.Config) -> dict[str, str]:
@@ -124,22 +134,35 @@ class Settings:
 
 @pytest.fixture(scope="session")
 def ledloc_settings(pytestconfig: pytest.Config) -> Settings:
-    s = Settings(bench=resolve(pytestconfig, "bench"), port=resolve(pytestconfig, "port"),
-                 board=resolve(pytestconfig, "board"), seed=int(resolve(pytestconfig, "bench_seed")))
-    if s.bench not in ("emu", "serial"):
-        raise pytest.UsageError(f"--bench must be emu or serial, not {s.bench!r}")
-    if s.bench == "serial" and not s.port:
-        raise pytest.UsageError("--bench=serial needs --port (or LEDLOC_PORT), e.g. /dev/ttyACM0")
-    return s
+    return Settings(bench=resolve(pytestconfig, "bench"), port=resolve(pytestconfig, "port"),
+                    board=resolve(pytestconfig, "board"), seed=int(resolve(pytestconfig, "bench_seed")))
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     if resolve(config, "bench") == "emu":
         return
-    skip = pytest.mark.skip(reason="needs the emulated bench (white-box access to simulated pins and time)")
     for item in items:
         if "emulator_only" in item.keywords:
-            item.add_marker(skip)
+            item.add_marker(pytest.mark.skip(reason=real_bench_lacks(item)))
+
+
+# What a fixture gives that a real scanner on a serial port cannot.
+EMULATED_ONLY = {
+    "bench": "the emulated bench's simulated time, pins and parts",
+    "rig": "the emulated bench's simulated time, pins and parts",
+    "firmware": "firmware images the harness builds and loads (a real board is flashed by hand)",
+    "dut": "the robot's UART and simulated timeouts",
+    "vcd_recorder": "a VCD of the boards' internal signals",
+}
+
+
+def real_bench_lacks(item: pytest.Item) -> str:
+    """The skip reason on a serial bench: what the test needs that a real scanner cannot give."""
+    marker = item.get_closest_marker("emulator_only")
+    needs = [str(a) for a in (marker.args if marker else ())]
+    needs += sorted({EMULATED_ONLY[f] for f in getattr(item, "fixturenames", ()) if f in EMULATED_ONLY})
+    return "a real scanner cannot give what this test needs: " + ("; ".join(needs) or
+                                                                 "white-box access to the emulated bench")
 
 
 @pytest.fixture(scope="session")
