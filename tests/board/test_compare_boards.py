@@ -57,4 +57,4 @@ def test_boards_with_different_floors_are_refused(tmp_path: Path) -> None:
     other = tmp_path / "rev-z.toml"
     other.write_text((BOARDS / "rev-a.toml").read_text().replace("pitch_mm = 20.0", "pitch_mm = 25.0"))
     done = compare("rev-a", str(other))
-    assert done.returncode == 1 and "differ in floor" in done.stderr
+    assert done.returncode == 2 and "differ in floor" in done.stderr  # an input error

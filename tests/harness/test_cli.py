@@ -59,7 +59,7 @@ HELP = {
     "compare-boards": (["compare-boards"], ["--poses", "--strategy", "--estimator", "--seed", "--jobs"]),
     "check-board": (["check-board"], ["file"]),
     "study": (["study"], ["--engine", "--grids", "--rhos", "--poses", "--device-poses", "--jobs", "--out"]),
-    "bench": (["bench"], ["--board", "--runs", "--fixes", "--json"]),
+    "bench": (["bench"], ["--board", "--runs", "--fixes", "--json", "--out"]),
     "trace": (["trace"], ["--board", "--pose", "--strategy", "--estimator", "--vcd", "--radio-log"]),
     "localize": (["localize"], ["--board", "--pose", "--random", "--strategy", "--estimator", "--json",
                                 "--png", "--port", "--verify", "--faults"]),
@@ -97,42 +97,50 @@ def test_a_usage_error_exits_non_zero_and_says_why(args: list[str], named: str) 
     assert done.stdout == ""
 
 
+# One exit-status scheme for every command (the CLI's docstring, README "Exit statuses"): 2 a usage or
+# input error, 3 the environment; each with one line on stderr naming the culprit and nothing on stdout.
 FAILURES = {
-    "missing-port": (["identify", "--port", "/dev/does-not-exist"], "/dev/does-not-exist"),
-    "unknown-board": (["identify", "--board", "no-such-rev"], "no-such-rev"),
-    "missing-board-file": (["identify", "--board", "/nonexistent/rev-z.toml"], "/nonexistent/rev-z.toml"),
-    "localize-missing-port": (["localize", "--port", "/dev/does-not-exist"], "/dev/does-not-exist"),
-    "malformed-pose": (["localize", "--pose", "1,2"], "--pose"),
-    "non-finite-pose": (["localize", "--pose", "1,nan,0"], "--pose"),
-    "pose-and-random": (["localize", "--pose", "7,7,0", "--random", "3"], "--random"),
-    "random-on-a-real-floor": (["localize", "--random", "3", "--port", "/dev/null"], "--random"),
-    "random-zero": (["localize", "--random", "0"], "--random"),
-    "faults-on-a-real-floor": (["localize", "--faults", "plan.toml", "--port", "/dev/null"], "--port"),
-    "bench-zero-runs": (["bench", "--runs", "0"], "--runs"),
+    "missing-port": (["identify", "--port", "/dev/does-not-exist"], "/dev/does-not-exist", 3),
+    "unknown-board": (["identify", "--board", "no-such-rev"], "no-such-rev", 2),
+    "missing-board-file": (["identify", "--board", "/nonexistent/rev-z.toml"], "/nonexistent/rev-z", 2),
+    "localize-missing-port": (["localize", "--port", "/dev/does-not-exist"], "/dev/does-not-exist", 3),
+    "malformed-pose": (["localize", "--pose", "1,2"], "--pose", 2),
+    "non-finite-pose": (["localize", "--pose", "1,nan,0"], "--pose", 2),
+    "pose-and-random": (["localize", "--pose", "7,7,0", "--random", "3"], "--random", 2),
+    "random-on-a-real-floor": (["localize", "--random", "3", "--port", "/dev/null"], "--random", 2),
+    "random-zero": (["localize", "--random", "0"], "--random", 2),
+    "faults-on-a-real-floor": (["localize", "--faults", "plan.toml", "--port", "/dev/null"], "--port", 2),
+    "png-to-a-missing-folder": (["localize", "--png", "no-such-folder/fix.png"], "no-such-folder", 2),
+    "trace-malformed-pose": (["trace", "--pose", "x"], "--pose", 2),
+    "bench-zero-runs": (["bench", "--runs", "0"], "--runs", 2),
+    "bench-out-to-a-missing-folder": (["bench", "--out", "no-such-folder/b.json"], "no-such-folder", 2),
+    "compare-too-few-poses": (["compare-boards", "rev-a", "rev-b", "--poses", "1"], "--poses", 2),
+    "check-board-missing-file": (["check-board", "/nonexistent/rev-z.toml"], "/nonexistent/rev-z.toml", 2),
 }
 
 
-@pytest.mark.parametrize(("args", "named"), FAILURES.values(), ids=FAILURES.keys())
-def test_a_failure_exits_1_with_one_line_naming_the_culprit(args: list[str], named: str) -> None:
+@pytest.mark.parametrize(("args", "named", "status"), FAILURES.values(), ids=FAILURES.keys())
+def test_a_failure_exits_with_its_status_and_one_line_naming_the_culprit(args: list[str], named: str,
+                                                                          status: int) -> None:
     done = ledloc(*args)
-    assert done.returncode == 1
+    assert done.returncode == status, done.stderr
     lines = done.stderr.splitlines()
     assert len(lines) == 1, done.stderr
     assert named in lines[0]
-    assert "Traceback" not in done.stderr
+    assert "Traceback" not in done.stderr and not done.stdout
 
 
-INPUT_ERRORS = {
-    "trace-malformed-pose": (["trace", "--pose", "x"], "--pose"),
-}
+def test_every_help_states_the_exit_statuses() -> None:
+    for command in [[], *(c for c, _ in HELP.values() if c)]:
+        done = ledloc(*command, "--help")
+        text = " ".join(done.stdout.split())
+        assert "exit status: 0 ok; 1 the checked thing failed" in text, command
+        assert "2 a usage or input error; 3 the environment" in text, command
 
 
-@pytest.mark.parametrize(("args", "named"), INPUT_ERRORS.values(), ids=INPUT_ERRORS.keys())
-def test_an_input_error_exits_2_with_one_line_naming_it(args: list[str], named: str) -> None:
-    done = ledloc(*args)
-    assert done.returncode == 2 and not done.stdout
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1 and named in lines[0], done.stderr
+def test_version() -> None:
+    done = ledloc("--version")
+    assert done.returncode == 0 and SEMVER.search(done.stdout) and done.stdout.startswith("ledloc ")
 
 
 # ------------------------------------------------------------------------------------ localize
@@ -194,7 +202,7 @@ def test_localize_table_and_png(board: Board, tmp_path: Path) -> None:
 def test_localize_png_of_a_failed_fix_has_no_estimate(board: Board, tmp_path: Path) -> None:
     png = tmp_path / "none.png"
     done = ledloc("localize", "--board", str(board.path), "--pose=-50,-50,0", "--png", str(png))
-    assert done.returncode == 2, done.stderr
+    assert done.returncode == 1, done.stderr
     colours = png_colours(png)
     assert colour_pixels(colours, ESTIMATE_COLOUR) == 0
     assert colour_pixels(colours, "#d0d0d0") > board.matrix.rows * board.matrix.cols, "every LED drawn"
@@ -240,13 +248,13 @@ def write_plan(path: Path, fault: LatchStuck) -> Path:
 
 @pytest.mark.emulator_only
 def test_localize_with_a_latch_output_stuck_high_reports_stray_light(board: Board, tmp_path: Path) -> None:
-    """An LED that stays on under an LDR: LOC ends in ERR FAULT stray-light (no fix: exit 2), an FLT
+    """An LED that stays on under an LDR: LOC ends in ERR FAULT stray-light (no fix: exit 1), an FLT
     line names every LDR the optics say is sure to see the stuck LEDs, where the fix put it (within
     the accuracy bound of the LDR), and the bench ran with the plan's seed."""
     fault, seers = stuck_high_near_the_default_pose(board)
     plan = write_plan(tmp_path / "stuck.toml", fault)
     done = ledloc("localize", "--board", str(board.path), "--faults", str(plan))
-    assert done.returncode == 2, done.stderr
+    assert done.returncode == 1, done.stderr
     rows = table_rows(done.stdout)
     assert rows["status"] == "stray-light  (ERR FAULT stray-light)"
     assert f"seed {PLAN_SEED}" in done.stdout.splitlines()[0] and f"seed {PLAN_SEED}," in rows["fault plan"]
@@ -255,7 +263,7 @@ def test_localize_with_a_latch_output_stuck_high_reports_stray_light(board: Boar
     assert set(seers) <= stray, (seers, done.stdout)
 
     code, out = localize_json("--board", str(board.path), "--faults", str(plan))
-    assert code == 2 and out["status"] == "stray-light" and out["estimate"] is None
+    assert code == 1 and out["status"] == "stray-light" and out["estimate"] is None
     assert out["fault_plan"] == {"seed": PLAN_SEED, "fault": [fault.to_mapping()]}
     assert {f["ldr"] for f in out["findings"] if f["kind"] == "stray-light"} == stray
     truth = Scene.from_board(board).sensor_positions(default_pose(board))
@@ -287,7 +295,7 @@ def test_a_malformed_fault_plan_exits_2_naming_the_bad_key(tmp_path: Path, text:
 def test_a_seed_other_than_the_plans_is_refused(tmp_path: Path) -> None:
     plan = write_plan(tmp_path / "plan.toml", LatchStuck())
     done = ledloc("localize", "--faults", str(plan), "--seed", str(PLAN_SEED + 1))
-    assert done.returncode == 1
+    assert done.returncode == 2
     lines = done.stderr.splitlines()
     assert len(lines) == 1 and "--seed" in lines[0] and str(PLAN_SEED) in lines[0], done.stderr
     assert done.stdout == ""
@@ -385,13 +393,14 @@ def test_bench_writes_the_figures_and_they_are_consistent(board: Board, tmp_path
     """The documented keys; a default fix takes, in simulated time, at least its frames' holds and at
     most the board's scan budget (plus the host exchange), so sim-per-wall / fixes-per-s lies there."""
     out = tmp_path / "bench.json"
-    done = ledloc("bench", "--board", str(board.path), "--runs", "1", "--fixes", "2", "--json", str(out))
+    done = ledloc("bench", "--board", str(board.path), "--runs", "1", "--fixes", "2", "--json",
+                  "--out", str(out))
     assert done.returncode == 0, done.stderr
     figures = json.loads(out.read_text())
+    assert json.loads(done.stdout) == figures, "--json prints the figures --out writes"
     for key in ("mhz_per_core_lockstep", "mhz_plain_simavr", "sim_per_wall_fix", "fixes_per_s",
                 "suite_poses_per_s"):
         assert figures[key] > 0, key
-        assert key in done.stdout
     sim_per_fix = figures["sim_per_wall_fix"] / figures["fixes_per_s"]
     frames = 4 * math.ceil(math.log2(board.matrix.cols))  # Gray + complements, both axes (16x16: 16)
     hold_s = Reference.of(board).design.frame_hold_s()
@@ -409,7 +418,7 @@ def test_a_busy_serial_port_is_refused_as_busy() -> None:
     try:
         with serial.Serial(path, exclusive=True):
             done = ledloc("identify", "--port", path)
-        assert done.returncode == 1
+        assert done.returncode == 3
         lines = done.stderr.splitlines()
         assert len(lines) == 1 and path in lines[0] and "busy" in lines[0].lower(), done.stderr
     finally:

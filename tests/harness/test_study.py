@@ -89,6 +89,6 @@ def test_device_engine_reports_beside_the_reference(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("args", "named"), [(["--grids", "16,x"], "--grids"), (["--rhos", "0,1"], "--rhos"),
                                              (["--poses", "1"], "--poses")])
-def test_bad_options_exit_1_naming_them(args: list[str], named: str) -> None:
+def test_bad_options_exit_2_naming_them(args: list[str], named: str) -> None:
     done = study(*args)
-    assert done.returncode == 1 and named in done.stderr and "Traceback" not in done.stderr
+    assert done.returncode == 2 and named in done.stderr and "Traceback" not in done.stderr

@@ -4,20 +4,27 @@
                   [--verify] [--faults PLAN] [--json] [--png FILE] [--port DEVICE]
                                                   the main job: fix the robot's pose, report it
   ledloc trace    [--board REV] [--pose X,Y,HEADING] [--strategy S] [--estimator E] [--vcd FILE]
-                  [--radio-log FILE]            one fix recorded to VCD and a python-can log
+                  [--radio-log FILE] [--from S] [--to S]   one fix recorded to VCD and a python-can log
+  ledloc run      IMAGE [--role R] [--timeout T] [--expect-text T] [--fail-text T] [--input T]
+                                                  one image judged by its UART output
   ledloc study    [--engine reference|device|both] [--grids ...] [--rhos ...] [--out DIR] [--jobs N]
                                                   the paper's simulation study: CSV and plots
-  ledloc check-board FILE                         static and emulated checks of a board revision
-  ledloc compare-boards A B [--poses N] [--strategy S]  two revisions side by side, with a verdict
-  ledloc bench    [--board REV] [--runs N] [--fixes N] [--json FILE]
+  ledloc check-board FILE [--json]                static and emulated checks of a board revision
+  ledloc compare-boards A B [--poses N] [--strategy S] [--json]  two revisions side by side, a verdict
+  ledloc bench    [--board REV] [--runs N] [--fixes N] [--json] [--out FILE]
                                                   the benchmarks (emulator MHz, fixes per second)
   ledloc identify [--board REV] [--port DEVICE]   ask the scanner who it is (emulated unless --port)
-  ledloc emulate  [--board REV] [--fast]          serve the emulated scanner's UART on a pty
+  ledloc emulate  [--board REV] [--fast] [--link PATH] [--rfc2217 PORT]
+                                                  serve the emulated scanner's UART on a pty
 
-Exits non-zero with a one-line reason on bad options, a missing serial port, a firmware that does
-not match the board file, or a scanner that does not answer; `localize` exits 2 when a fix ran but
-did not localize the robot (the report says why), and 2 on a malformed fault plan file (the reason
-names the fault and the key; nothing is printed on stdout).
+Exit statuses, the same for every command (a failure prints one line naming its reason on stderr):
+  0  ok;
+  1  the checked thing failed: no fix (the report says why), a board-file violation, a regression,
+     a run's fail text or timeout, a crashed board or a scanner that does not answer;
+  2  a usage or input error: a bad option, a malformed pose, fault plan or board file, an image for
+     another board, an output folder that does not exist (before any work is done);
+  3  the environment: a serial port that is missing, busy or not permitted, a missing tool or
+     emulator library, a file that cannot be written.
 
 The emulated bench's seed, by one rule: --seed, else the fault plan's (--faults), else 0; a --seed
 other than the plan's is refused, since the plan replays only with its own seed.
@@ -27,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import select
 import signal
@@ -34,12 +42,14 @@ import stat
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
+from importlib.metadata import version as package_version
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ledloc.board.description import Board, BoardError, load_board
+from ledloc.board.description import Board, BoardError, board_names, load_board
 from ledloc.build import BuildError
 from ledloc.emu.bench import Bench, BenchError, FirmwareMismatch
+from ledloc.emu.capi import EmulatorLibraryError
 from ledloc.host.client import ProtocolError, ReplyTimeout, ScannerClient
 from ledloc.host.locate import DEFAULT_STRATEGY, ESTIMATORS, ROBOT_RECOVERIES_MAX, STRATEGIES, locate
 from ledloc.host.ports import PortUnavailable, open_real_port
@@ -48,11 +58,12 @@ from ledloc.runs.bringup import emulated_bench, emulated_scanner, scanner_client
 if TYPE_CHECKING:
     from ledloc.faults.plan import FaultPlan
 
-FAILED = 1           # a failure, reported in one line
+OK = 0
+FAILED = 1           # the checked thing failed (no fix, a violation, a regression)
 USAGE = 2            # a bad option or input (argparse's own status)
 ENVIRONMENT = 3      # the machine lacks something: a port, a tool, a permission
-NOT_LOCALIZED = 2    # localize: the fix ran, the robot was not localized
-BAD_PLAN = 2         # localize: the fault plan file is malformed (argparse's status for a bad option)
+EXIT_STATUSES = ("exit status: 0 ok; 1 the checked thing failed (no fix, a violation, a regression, a "
+                 "timeout); 2 a usage or input error; 3 the environment (a missing port, tool or permission)")
 DEFAULT_SEED = 0     # the emulated bench's seed without --seed or a fault plan
 SERVE_STEP_S = 0.05  # a paced run returns to Python this often, so Ctrl-C is handled promptly
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # Ctrl-C, kill, its terminal closing
@@ -64,7 +75,7 @@ TRACE_VCD, TRACE_RADIO_LOG = Path("build/trace/locate.vcd"), Path("build/trace/l
 class CliError(RuntimeError):
     """A failure to report as one line and a non-zero exit (status)."""
 
-    def __init__(self, reason: str, status: int = FAILED):
+    def __init__(self, reason: str, status: int = USAGE):
         super().__init__(reason)
         self.status = status
 
@@ -90,7 +101,7 @@ def scanner_session(args: argparse.Namespace,
         try:
             port = open_real_port(args.port, board.scanner.uart_baud)
         except PortUnavailable as exc:
-            raise CliError(str(exc)) from None
+            raise CliError(str(exc), ENVIRONMENT) from None
         with port:
             yield ScannerClient(port, reply_timeout=timeout), None
         return
@@ -115,7 +126,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
     for key, value in rows:
         print(f"{key:<{width}}  {value}")
     if ident.board != board.revision:
-        raise CliError(f"the scanner runs firmware for {ident.board}, the board file is {board.revision}")
+        raise CliError(f"the scanner runs firmware for {ident.board}, the board file is {board.revision}",
+                       FAILED)
     return 0
 
 
@@ -157,7 +169,7 @@ def _fault_plan(args: argparse.Namespace, board: Board) -> FaultPlan | None:
     try:
         return FaultPlan.load(args.faults, board)
     except FaultPlanError as exc:
-        raise CliError(str(exc), BAD_PLAN) from None
+        raise CliError(str(exc), USAGE) from None
 
 
 def cmd_localize(args: argparse.Namespace) -> int:
@@ -167,6 +179,8 @@ def cmd_localize(args: argparse.Namespace) -> int:
     plan = _fault_plan(args, board)
     args.seed = bench_seed(args, None if plan is None else plan.seed)
     poses = _localize_poses(args, board)
+    if args.png:
+        output_files((args.png, None))
     reports = []
     with scanner_session(args, board) as (client, bench):
         client.wait_ready()
@@ -202,7 +216,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
 
         for report, path in zip(reports, _png_paths(args.png, len(reports)), strict=True):
             draw(report, path)
-    return 0 if all(r.fix.ok for r in reports) else NOT_LOCALIZED
+    return OK if all(r.fix.ok for r in reports) else FAILED
 
 
 def output_files(*paths: tuple[Path, Path | None]) -> None:
@@ -247,7 +261,7 @@ def cmd_trace(args: argparse.Namespace) -> int:
     print(f"fix        {start:.6f} to {start + elapsed:.6f} s simulated (since the bench started)")
     print(f"vcd        {rec.vcd} ({rec.signals} signals, {rec.start_s:.6f} to {rec.end_s:.6f} s)")
     print(f"radio log  {rec.radio_log} ({rec.packets} packets, same time base)")
-    return 0 if fix.ok else NOT_LOCALIZED
+    return OK if fix.ok else FAILED
 
 
 def _numbers(text: str, kind: type, option: str) -> tuple:
@@ -282,6 +296,19 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if outcome.ok else FAILED
 
 
+def print_json(obj: object) -> None:
+    """One JSON object on stdout; a NaN (a figure with no sample) is null, as JSON has no NaN."""
+    def clean(o: object) -> object:
+        if isinstance(o, float) and math.isnan(o):
+            return None
+        if isinstance(o, dict):
+            return {k: clean(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [clean(v) for v in o]
+        return o
+    print(json.dumps(clean(obj), indent=2, allow_nan=False))
+
+
 def cmd_study(args: argparse.Namespace) -> int:
     from ledloc.commands.study import Plan, plot, run_study, summary, write_csv
 
@@ -294,25 +321,41 @@ def cmd_study(args: argparse.Namespace) -> int:
                 device_poses=args.device_poses, jobs=args.jobs or os.cpu_count() or 1, seed=args.seed)
     board = load_board(args.board)
     try:
-        rows = run_study(plan, show_progress=not args.quiet)
+        rows = run_study(plan, show_progress=not (args.quiet or args.json) and sys.stderr.isatty())
     except ValueError as exc:
         raise CliError(str(exc)) from None
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(rows, args.out / "study.csv")
     pictures = plot(rows, args.out, board.robot.sensor_count)
+    if args.json:
+        from dataclasses import asdict
+
+        from ledloc.commands.study import comparisons
+
+        print_json({"board": board.revision, "rows": [asdict(r) for r in rows],
+                    "device_vs_reference": [{"device": asdict(d), "reference_value": r.value, "inside": ok}
+                                            for d, r, ok in comparisons(rows)],
+                    "files": [str(args.out / "study.csv"), *map(str, pictures)]})
+        return OK
     print(summary(rows, board.robot.sensor_count))
     print(f"\nwrote {args.out / 'study.csv'}" + "".join(f", {p}" for p in pictures))
-    return 0
+    return OK
 
 
 def cmd_check_board(args: argparse.Namespace) -> int:
     from ledloc.commands.check_board import check, report
 
+    if not Path(args.file).is_file() and args.file not in board_names():
+        raise CliError(f"{args.file}: no such board file or revision (revisions: {', '.join(board_names())})")
     findings = check(args.file)
-    print(report(findings))
     failed = [f for f in findings if not f.ok]
+    if args.json:
+        print_json({"file": str(args.file), "ok": not failed,
+                    "findings": [{"check": f.check, "ok": f.ok, "detail": f.detail} for f in findings]})
+    else:
+        print(report(findings))
     if failed:
-        raise CliError(f"{args.file}: {failed[0].check}: {failed[0].detail}")
+        raise CliError(f"{args.file}: {failed[0].check}: {failed[0].detail}", FAILED)
     return 0
 
 
@@ -326,10 +369,16 @@ def cmd_compare_boards(args: argparse.Namespace) -> int:
                        args.jobs or os.cpu_count() or 1)
     except IncomparableBoards as exc:
         raise CliError(str(exc)) from None
-    print(report(rows, load_board(args.a).revision, load_board(args.b).revision))
+    a, b = load_board(args.a).revision, load_board(args.b).revision
     regressions = [r.figure for r in rows if r.regression]
+    if args.json:
+        from dataclasses import asdict
+
+        print_json({"a": a, "b": b, "figures": [asdict(r) for r in rows], "regressions": regressions})
+    else:
+        print(report(rows, a, b))
     if regressions:
-        raise CliError(f"{args.b} regresses against {args.a} on {', '.join(regressions)}")
+        raise CliError(f"{args.b} regresses against {args.a} on {', '.join(regressions)}", FAILED)
     return 0
 
 
@@ -338,11 +387,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     if args.runs < 1 or args.fixes < 1:
         raise CliError(f"--runs and --fixes want counts >= 1, got {args.runs} and {args.fixes}")
+    if args.out:
+        output_files((args.out, None))
     result = measure(args.runs, args.board, args.fixes)
-    print(report(result))
     if args.json:
-        write_json(result, args.json)
-    return 0
+        print_json(result)
+    else:
+        print(report(result))
+    if args.out:
+        write_json(result, args.out)
+    return OK
 
 
 CONTROL_HELP = ("commands on stdin, one per line: pose X,Y,HEADING | ambient LUX | height MM | noise MV "
@@ -474,7 +528,9 @@ def fix_options(p: argparse.ArgumentParser, pose: bool = True, strategy: bool = 
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ledloc", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="ledloc", description=__doc__.split("\n\n")[0],
+                                     epilog=EXIT_STATUSES)
+    parser.add_argument("--version", action="version", version=f"ledloc {package_version('ledloc')}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def common(p: argparse.ArgumentParser, plan: bool = False) -> None:
@@ -548,11 +604,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=1, help="pose seed (default 1)")
     p.add_argument("--out", type=Path, default=Path("build/study"),
                    help="output folder (default build/study)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (none unless stderr is a terminal)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
     p.set_defaults(func=cmd_study)
 
     p = sub.add_parser("check-board", help="check a board revision before it is fabricated")
     p.add_argument("file", help="the board file (or a revision name)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
     p.set_defaults(func=cmd_check_board)
 
     p = sub.add_parser("compare-boards", help="the same seeded poses on two revisions, side by side")
@@ -562,13 +620,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--poses", type=int, default=50, help="seeded poses (default 50)")
     p.add_argument("--seed", type=int, default=1, help="pose seed (default 1)")
     p.add_argument("--jobs", type=int, default=0, help="worker processes (default: every core)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
     p.set_defaults(func=cmd_compare_boards)
 
     p = sub.add_parser("bench", help="the benchmarks: emulator MHz vs plain simavr, fixes per second")
     p.add_argument("--board", default="rev-a", help="board revision or board file (default rev-a)")
     p.add_argument("--runs", type=int, default=5, help="runs per figure, the median is reported (default 5)")
     p.add_argument("--fixes", type=int, default=10, help="fixes per run for the fix figures (default 10)")
-    p.add_argument("--json", type=Path, metavar="FILE", help="also write the figures to FILE")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
+    p.add_argument("--out", type=Path, metavar="FILE", help="also write the figures to FILE (JSON)")
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("identify", help="ask the scanner who it is")
@@ -592,11 +652,25 @@ def _parser() -> argparse.ArgumentParser:
                    help="a GDB remote stub on 127.0.0.1 for BOARD (scanner or robot); the bench waits for "
                         "avr-gdb, and simulated time stops while it holds the board")
     p.set_defaults(func=cmd_emulate)
+    for command in sub.choices.values():
+        command.epilog = f"{command.epilog}\n\n{EXIT_STATUSES}" if command.epilog else EXIT_STATUSES
     return parser
 
 
-_FAILURES: tuple[type[Exception], ...] = (CliError, BoardError, BuildError, BenchError, ReplyTimeout,
-                                          ProtocolError, OSError)
+# The exit status of each kind of failure (the first that matches; EXIT_STATUSES).
+_STATUS_OF: tuple[tuple[type[Exception], int], ...] = (
+    (BoardError, USAGE), (FirmwareMismatch, USAGE),                    # the input is wrong
+    (PortUnavailable, ENVIRONMENT), (BuildError, ENVIRONMENT), (EmulatorLibraryError, ENVIRONMENT),
+    (BenchError, FAILED), (ReplyTimeout, FAILED), (ProtocolError, FAILED),  # the device failed
+    (OSError, ENVIRONMENT),                                            # a file, a permission
+)
+
+
+def exit_status(exc: Exception) -> int | None:
+    """The exit status of a failure, None for an exception that is a bug (it propagates)."""
+    if isinstance(exc, CliError):
+        return exc.status
+    return next((status for kind, status in _STATUS_OF if isinstance(exc, kind)), None)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -604,6 +678,9 @@ def main(argv: list[str] | None = None) -> int:
     func: Callable[[argparse.Namespace], int] = args.func
     try:
         return func(args)
-    except _FAILURES as exc:
+    except Exception as exc:
+        status = exit_status(exc)
+        if status is None:
+            raise
         print(f"ledloc {args.command}: {exc}".splitlines()[0], file=sys.stderr)
-        return exc.status if isinstance(exc, CliError) else FAILED
+        return status
