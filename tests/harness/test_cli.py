@@ -333,10 +333,10 @@ def colour_pixels(colours: np.ndarray, hex_colour: str) -> int:
 
 
 @pytest.mark.emulator_only
-def test_localize_off_the_floor_exits_2_and_says_why(board: Board) -> None:
+def test_localize_off_the_floor_exits_1_and_says_why(board: Board) -> None:
     # "--pose=": argparse would read a bare -50 as an option
     code, out = localize_json("--board", str(board.path), "--pose=-50,-50,0")
-    assert code == 2
+    assert code == 1
     assert out["status"] == "too-few-sensors" and out["estimate"] is None and out["error_pitch"] is None
     assert out["reference"] == "agrees"
 

@@ -173,7 +173,7 @@ def _fault_plan(args: argparse.Namespace, board: Board) -> FaultPlan | None:
 
 
 def cmd_localize(args: argparse.Namespace) -> int:
-    from ledloc.commands.localize import Report, check_against_reference, summary, table
+    from ledloc.commands.localize import Report, check_against_reference, legend, summary, table
 
     board = load_board(args.board)
     plan = _fault_plan(args, board)
@@ -208,6 +208,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
             if len(reports) > 1:
                 print(f"--- fix {i + 1} of {len(reports)}")
             print(table(report) + "\n")
+        print(legend(board.matrix.pitch_mm) + "\n")
         if len(reports) > 1:
             for key, value in summary(reports).items():
                 print(f"{key:<22} {'-' if value is None else f'{value:.4g}'}")
@@ -231,7 +232,7 @@ def output_files(*paths: tuple[Path, Path | None]) -> None:
 
 
 def cmd_trace(args: argparse.Namespace) -> int:
-    from ledloc.commands.localize import Report, check_against_reference, table
+    from ledloc.commands.localize import Report, check_against_reference, legend, table
     from ledloc.commands.trace import TraceOutputError, check_suffixes, recording
     from ledloc.runs.poses import default_pose, parse_pose
 
@@ -258,7 +259,9 @@ def cmd_trace(args: argparse.Namespace) -> int:
             raise CliError(str(exc), USAGE) from None
     report = Report(board, fix, pose, check_against_reference(board, pose, fix, elapsed))
     print(table(report) + "\n")
-    print(f"fix        {start:.6f} to {start + elapsed:.6f} s simulated (since the bench started)")
+    print(legend(board.matrix.pitch_mm) + "\n")
+    print(f"fix        {elapsed:.3f} s simulated, from {start:.6f} to {start + elapsed:.6f} s since the "
+          "bench started")
     print(f"vcd        {rec.vcd} ({rec.signals} signals, {rec.start_s:.6f} to {rec.end_s:.6f} s)")
     print(f"radio log  {rec.radio_log} ({rec.packets} packets, same time base)")
     return OK if fix.ok else FAILED
@@ -399,9 +402,25 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return OK
 
 
-CONTROL_HELP = ("commands on stdin, one per line: pose X,Y,HEADING | ambient LUX | height MM | noise MV "
-                "(each answered 'ok ...' or 'error ...' on stdout); when stdin is a pipe or socket, its "
-                "end stops the emulator")
+CONTROL_HELP = ("commands on stdin, one per line: pose X,Y,HEADING | ambient LUX (0..120000) | height MM "
+                "(0.1..the robot's diameter) | noise MV (0..AVCC) (each answered 'ok ...' or 'error ...' "
+                "on stdout); when stdin is a pipe or socket, its end stops the emulator")
+
+
+CONTROLS = {"ambient": "ambient_lux", "height": "height_mm", "noise": "noise_mv"}  # word -> bench.light's
+SUNLIGHT_MAX_LUX = 120_000.0  # direct midday sunlight, the brightest ambient light there is (~1.2e5 lx)
+HEIGHT_MIN_MM = 0.1           # an LDR face on the LED's lens, not through it
+
+
+def control_limits(board: Board) -> dict[str, tuple[float, float, str]]:
+    """What emulate's control channel accepts for each quantity: (low, high, why), from the board."""
+    robot = board.robot
+    return {
+        "ambient": (0.0, SUNLIGHT_MAX_LUX, "lx, from darkness to direct sunlight"),
+        "height": (HEIGHT_MIN_MM, robot.diameter_mm, "mm, the LDRs sit under the robot's chassis, no higher "
+                   "than the robot is wide"),
+        "noise": (0.0, float(robot.avcc_mv), "mV, at most the ADC's whole range (AVCC)"),
+    }
 
 
 def control(bench: Bench, line: str) -> str:
@@ -414,10 +433,13 @@ def control(bench: Bench, line: str) -> str:
             pose = parse_pose(value)
             bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
             return f"ok pose {pose.x:g},{pose.y:g},{pose.heading_deg:g}"
-        setters = {"ambient": "ambient_lux", "height": "height_mm", "noise": "noise_mv"}
-        if word in setters:
-            setattr(bench.light, setters[word], float(value))
-            return f"ok {word} {float(value):g}"
+        if word in CONTROLS:
+            attribute, (low, high, why) = CONTROLS[word], control_limits(bench.light.board)[word]
+            number = float(value)
+            if not low <= number <= high:  # NaN too
+                raise ValueError(f"{value} is outside {low:g}..{high:g} ({why})")
+            setattr(bench.light, attribute, number)
+            return f"ok {word} {number:g}"
     except (ValueError, BenchError) as exc:
         return f"error {word}: {str(exc).splitlines()[0]}"
     return f"error unknown command {line.strip()!r}; {CONTROL_HELP}"

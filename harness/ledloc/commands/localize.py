@@ -10,13 +10,14 @@ from +x.
 from __future__ import annotations
 
 import math
+import textwrap
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ledloc.board.description import Board
-from ledloc.host.locate import Fix
+from ledloc.host.locate import Fix, Sensor
 from ledloc.reference.geometry import Pose, heading_error_deg
 from ledloc.runs.oracle import Reference, accuracy_bound, check_whole_fix
 
@@ -24,6 +25,7 @@ if TYPE_CHECKING:
     from ledloc.faults.plan import FaultPlan
 
 US_PER_MS = 1000.0
+LEGEND_WIDTH = 100
 
 # The check frames LOC shows after its search, in the order of its checks= field (firmware/scanner/check.h):
 # the first two after every search, the third only when an LDR saw the dark floor lit.
@@ -127,6 +129,50 @@ def _plan_row(plan: FaultPlan) -> str:
     return f"seed {plan.seed}, " + (faults or "no faults") + " (the reference is not checked)"
 
 
+def detected_leds(sensor: Sensor) -> list[tuple[int, int]]:
+    """The LEDs (row, col) an SNS line stands for: a Gray box is its lowest LED to the LED mirrored
+    through the centroid; otherwise (one LED, or a set that is not that box) the LED it names."""
+    r, c = sensor.led
+    if sensor.count > 1 and sensor.point is not None:
+        r2, c2 = round(2 * sensor.point[1] - r), round(2 * sensor.point[0] - c)
+        if r2 >= r and c2 >= c and (r2 - r + 1) * (c2 - c + 1) == sensor.count:
+            return [(i, j) for i in range(r, r2 + 1) for j in range(c, c2 + 1)]
+    return [(r, c)]
+
+
+def _span(values: list[int]) -> str:
+    lo, hi = min(values), max(values)
+    return f"{lo}" if lo == hi else f"{lo}..{hi}"
+
+
+def leds_seen(sensor: Sensor) -> str:
+    """The LEDs an LDR saw as x, y (column, row) ranges; a set that is not a box by its lowest LED."""
+    if sensor.led is None:
+        return "-"
+    leds = detected_leds(sensor)
+    if len(leds) != sensor.count:
+        return f"{sensor.led[1]}, {sensor.led[0]} and {sensor.count - 1} more"
+    return f"{_span([c for _, c in leds])}, {_span([r for r, _ in leds])}"
+
+
+def _pose(x: float, y: float, heading: float | None) -> str:
+    return f"x, y {x:.3f}, {y:.3f} pitch; heading {_fmt(heading, 2, ' deg')}"
+
+
+LDR_HEADER = "LDR  detection  LEDs seen x, y    LEDs  point x, y (pitch)  used"
+
+
+def legend(pitch_mm: float) -> str:
+    """The abbreviations and units of the tables, said once (after the last table)."""
+    text = [f"x, y: LED pitches (1 pitch = {pitch_mm:g} mm), x along the columns, y along the rows, LED "
+            "(row 0, col 0) at 0, 0; a..b: every LED from a to b.",
+            "LEDs seen: the LEDs the LDR saw in the search (LEDs: how many); point: where the estimator "
+            "placed the LDR (their centre); used: whether the estimate used it.",
+            "check frames: the LDRs that saw light, bit k = LDR k (hex); recal: re-calibrations of the "
+            "robot during the fix; LDR: light-dependent resistor k of the robot."]
+    return "\n".join(textwrap.fill(t, LEGEND_WIDTH) for t in text)
+
+
 def table(report: Report) -> str:
     """The human-readable form of one report."""
     fix, pitch = report.fix, report.board.matrix.pitch_mm
@@ -134,10 +180,8 @@ def table(report: Report) -> str:
     rows = [
         ("status", fix.status if fix.ok else f"{fix.status}  ({fix.terminal})"),
         ("pipeline", f"{fix.strategy} search, {fix.estimator} estimator"),
-        ("true pose", "unknown" if true is None else
-         f"x {true.x:.3f}  y {true.y:.3f}  heading {true.heading_deg:.2f} deg"),
-        ("estimate", "-" if not fix.ok else
-         f"x {fix.x:.3f}  y {fix.y:.3f}  heading {_fmt(fix.heading_deg, 2, ' deg')}"),
+        ("true pose", "unknown" if true is None else _pose(true.x, true.y, true.heading_deg)),
+        ("estimate", "-" if not fix.ok else _pose(fix.x, fix.y, fix.heading_deg)),
     ]
     error = report.error_pitch
     rows.append(("error", "-" if error is None else f"{error * pitch:.2f} mm ({error:.3f} pitch)"))
@@ -163,17 +207,16 @@ def table(report: Report) -> str:
     width = max(len(k) for k, _ in rows)
     lines = [f"{k:<{width}}  {v}" for k, v in rows]
     lines.append("")
-    lines.append("LDR  detection  LED (row,col)  LEDs  point (x, y)     used")
+    lines.append(LDR_HEADER)
     for s in fix.sensors:
-        led = "-" if s.led is None else f"{s.led[0]},{s.led[1]}"
         point = "-" if s.point is None else f"{s.point[0]:.3f}, {s.point[1]:.3f}"
-        used = "yes" if fix.used >> s.index & 1 else ""
-        lines.append(f"{s.index:>3}  {s.status:<9}  {led:<13}  {s.count:>4}  {point:<15}  {used}")
+        used = "yes" if fix.used >> s.index & 1 else "no"
+        lines.append(f"{s.index:>3}  {s.status:<9}  {leds_seen(s):<16}  {s.count:>4}  {point:<18}  {used}")
     if fix.findings:  # one row per FLT line: the check frames' findings, then VERIFY's dark LEDs
         lines.append("")
-        lines.append("LDR  finding      where (x, y) / LED")
+        lines.append("LDR  finding      where x, y (pitch)")
         for f in fix.findings:
-            where = f"LED {f.led[0]},{f.led[1]}" if f.led is not None else \
+            where = f"LED {f.led[1]}, {f.led[0]}" if f.led is not None else \
                 "-" if f.point is None else f"{f.point[0]:.3f}, {f.point[1]:.3f}"
             lines.append(f"{f.index:>3}  {f.kind:<11}  {where}")
     return "\n".join(lines)
