@@ -130,6 +130,18 @@ def test_a_failure_exits_with_its_status_and_one_line_naming_the_culprit(args: l
     assert "Traceback" not in done.stderr and not done.stdout
 
 
+@pytest.mark.parametrize("command", ["check-board", "identify"])
+def test_a_pin_used_twice_names_the_board_file_once(tmp_path: Path, command: str) -> None:
+    broken = tmp_path / "dup.toml"
+    text = (REPO_ROOT / "fixtures" / "boards" / "rev-a.toml").read_text()
+    assert 'decoder_e3 = "PC4"' in text
+    broken.write_text(text.replace('decoder_e3 = "PC4"', 'decoder_e3 = "PC5"', 1))  # radio_ce's pin
+    done = ledloc(command, *([str(broken)] if command == "check-board" else ["--board", str(broken)]))
+    assert done.returncode == (1 if command == "check-board" else 2), done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].count(str(broken)) == 1 and "PC5 is already used" in lines[0], lines
+
+
 def test_every_help_states_the_exit_statuses() -> None:
     for command in [[], *(c for c, _ in HELP.values() if c)]:
         done = ledloc(*command, "--help")

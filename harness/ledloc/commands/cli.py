@@ -358,7 +358,8 @@ def cmd_check_board(args: argparse.Namespace) -> int:
     else:
         print(report(findings))
     if failed:
-        raise CliError(f"{args.file}: {failed[0].check}: {failed[0].detail}", FAILED)
+        detail = failed[0].detail.removeprefix(f"{args.file}: ")  # the loader's reasons name the file
+        raise CliError(f"{args.file}: {failed[0].check}: {detail}", FAILED)
     return 0
 
 
