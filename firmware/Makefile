@@ -38,6 +38,9 @@ BOARD_IS_PATH := $(if $(findstring /,$(BOARD))$(filter %.toml,$(BOARD)),yes)
 BOARD_TOML := $(if $(BOARD_IS_PATH),$(firstword $(wildcard $(BOARD) ../$(BOARD)) $(BOARD)),../fixtures/boards/$(BOARD).toml)
 BOARD_NAME := $(basename $(notdir $(BOARD)))
 BUILD_DIR ?= ../build/firmware/$(BOARD_NAME)
+# Absolute, so the compile flags (-I$(GEN_DIR)) are the same whether BUILD_DIR was given (the harness
+# passes an absolute one) or defaulted (ci/setup, make by hand): one build per board and flag set.
+override BUILD_DIR := $(abspath $(BUILD_DIR))
 
 GEN_DIR := $(BUILD_DIR)/gen
 OBJ_DIR := $(BUILD_DIR)/obj
