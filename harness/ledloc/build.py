@@ -25,7 +25,8 @@ class BuildError(RuntimeError):
 
 
 @contextmanager
-def _build_lock():
+def build_lock():
+    """Held while make runs: one build at a time across processes (pytest-xdist workers, ci/setup)."""
     BUILD_DIR.mkdir(parents=True, exist_ok=True)
     with open(BUILD_DIR / ".build.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -45,7 +46,7 @@ def _make(*args: str) -> None:
 
 
 def build_emulator() -> Path:
-    with _build_lock():
+    with build_lock():
         _make("-C", "emulator", f"BUILD_DIR={EMULATOR_LIB.parent}")
     return EMULATOR_LIB
 
@@ -56,7 +57,7 @@ def build_firmware(board: Board, mutation: str | None = None) -> dict[str, Path]
     broken build (firmware/Makefile names it <role>-mutant-<mutation>.elf)."""
     out = firmware_dir(board.revision, board.path)
     extra = [f"MUTATION={mutation}"] if mutation else []
-    with _build_lock():
+    with build_lock():
         _make("-C", "firmware", f"BOARD={board.path}", f"BUILD_DIR={out}", f"PYTHON={sys.executable}", *extra)
     images = {role: out / f"{role}.elf" for role in IMAGES}
     if mutation:

@@ -9,7 +9,7 @@ import subprocess
 import pytest
 
 from ledloc.board.description import Board
-from ledloc.build import build_firmware
+from ledloc.build import build_firmware, build_lock
 from ledloc.paths import BOARDS_DIR, REPO_ROOT
 
 pytestmark = pytest.mark.emulator_only("the firmware build the harness makes")
@@ -18,9 +18,10 @@ MAKE_S = 600
 
 def ci_setup_make(revision: str) -> str:
     """ci/setup's make line (its BOARD is a revision name; BUILD_DIR its default)."""
-    done = subprocess.run(["make", "--no-print-directory", "-C", "firmware", f"BOARD={revision}",
-                           f"PYTHON={REPO_ROOT / '.venv' / 'bin' / 'python'}", "V=1"], cwd=REPO_ROOT,
-                          capture_output=True, text=True, timeout=MAKE_S)
+    with build_lock():  # not beside another test's build
+        done = subprocess.run(["make", "--no-print-directory", "-C", "firmware", f"BOARD={revision}",
+                               f"PYTHON={REPO_ROOT / '.venv' / 'bin' / 'python'}", "V=1"], cwd=REPO_ROOT,
+                              capture_output=True, text=True, timeout=MAKE_S)
     assert done.returncode == 0, done.stderr
     return done.stdout
 
