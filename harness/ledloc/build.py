@@ -26,7 +26,7 @@ class BuildError(RuntimeError):
 
 @contextmanager
 def build_lock():
-    """Held while make runs: one build at a time across processes (pytest-xdist workers, ci/setup)."""
+    """Held while make runs: one build at a time across processes (pytest-xdist workers, the commands)."""
     BUILD_DIR.mkdir(parents=True, exist_ok=True)
     with open(BUILD_DIR / ".build.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
