@@ -1,4 +1,4 @@
 """The ``ledloc`` command: ``cli`` parses the command line and dispatches to one module per
-subcommand (``localize``, ``trace``, ``study``, ``check_board``, ``compare_boards``, ``bench``;
+subcommand (``localize``, ``trace``, ``run``, ``study``, ``check_board``, ``compare_boards``, ``bench``;
 ``floorplot`` draws ``localize --png``).
 """

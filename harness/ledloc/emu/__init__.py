@@ -2,6 +2,6 @@
 ``emulator/``, bound with ctypes in ``capi``), and the Python faces of its parts — the display chips
 wired from the board file (``wiring``), the LEDs' light and the robot's LDRs (``light``), the radios'
 air (``air``, and ``canbus`` as a python-can bus), what the floor showed (``display``), VCD traces
-(``vcd``) and each board's UART as a pyserial port (``serial``). Subsystems attach to a bench
+(``vcd``, the SPI pins rebuilt from the bytes by ``spi``) and each board's UART as a pyserial port (``serial``). Subsystems attach to a bench
 (``Light.attach``, ``Air.attach``); the bench itself knows none of them.
 """
