@@ -235,5 +235,5 @@ def test_ledloc_tag_refuses_what_it_cannot_tag(board, tmp_path, kind):
         target = tmp_path / "echo.hex"
         subprocess.run(["avr-objcopy", "-O", "ihex", str(elf), str(target)], check=True, timeout=60)
     done = ledloc("tag", str(target), "--role", "scanner", "--board", str(board.path))
-    assert done.returncode == 1 and len(done.stderr.splitlines()) == 1, done.stderr
+    assert done.returncode == 2 and len(done.stderr.splitlines()) == 1, done.stderr
     assert ("not an ELF" if kind == "hex" else "already has a .mmcu section") in done.stderr

@@ -4,17 +4,20 @@
                   [--verify] [--faults PLAN] [--json] [--png FILE] [--port DEVICE]
                                                   the main job: fix the robot's pose, report it
   ledloc trace    [--board REV] [--pose X,Y,HEADING] [--strategy S] [--estimator E] [--vcd FILE]
-                  [--radio-log FILE]            one fix recorded to VCD and a python-can log
+                  [--radio-log FILE] [--from S] [--to S]   one fix recorded to VCD and a python-can log
+  ledloc run      IMAGE [--role R] [--timeout T] [--expect-text T] [--fail-text T] [--input T]
+                                                  one image judged by its UART output
   ledloc study    [--engine reference|device|both] [--grids ...] [--rhos ...] [--out DIR] [--jobs N]
                                                   the paper's simulation study: CSV and plots
-  ledloc check-board FILE                         static and emulated checks of a board revision
+  ledloc check-board FILE [--json]                static and emulated checks of a board revision
   ledloc tag IMAGE --role R [--board REV] [--output FILE]
                                                   add the bench's .mmcu tags to an ELF built elsewhere
-  ledloc compare-boards A B [--poses N] [--strategy S]  two revisions side by side, with a verdict
-  ledloc bench    [--board REV] [--runs N] [--fixes N] [--json FILE]
+  ledloc compare-boards A B [--poses N] [--strategy S] [--json]  two revisions side by side, a verdict
+  ledloc bench    [--board REV] [--runs N] [--fixes N] [--json] [--out FILE]
                                                   the benchmarks (emulator MHz, fixes per second)
   ledloc identify [--board REV] [--port DEVICE]   ask the scanner who it is (emulated unless --port)
-  ledloc emulate  [--board REV] [--fast]          serve the emulated scanner's UART on a pty
+  ledloc emulate  [--board REV] [--fast] [--link PATH] [--rfc2217 PORT]
+                                                  serve the emulated scanner's UART on a pty
   ledloc view     [--board REV] [--seed S] [--host H] [--http-port N] [--port DEVICE]
                                                   the live view in a browser (prints its URL)
 
@@ -22,10 +25,14 @@ localize, trace, identify and emulate take --image ROLE=FILE (repeatable): any E
 for the board's MCU in the scanner or robot slot instead of the project's build, ROLE=none for a
 bench without that board (docs/own-firmware.md).
 
-Exits non-zero with a one-line reason on bad options, a missing serial port, a firmware that does
-not match the board file, or a scanner that does not answer; `localize` exits 2 when a fix ran but
-did not localize the robot (the report says why), and 2 on a malformed fault plan file (the reason
-names the fault and the key; nothing is printed on stdout).
+Exit statuses, the same for every command (a failure prints one line naming its reason on stderr):
+  0  ok;
+  1  the checked thing failed: no fix (the report says why), a board-file violation, a regression,
+     a run's fail text or timeout, a crashed board or a scanner that does not answer;
+  2  a usage or input error: a bad option, a malformed pose, fault plan or board file, an image for
+     another board, an output folder that does not exist (before any work is done);
+  3  the environment: a serial port that is missing, busy or not permitted, a missing tool or
+     emulator library, a file that cannot be written.
 
 The emulated bench's seed, by one rule: --seed, else the fault plan's (--faults), else 0; a --seed
 other than the plan's is refused, since the plan replays only with its own seed.
@@ -35,6 +42,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import select
 import signal
@@ -42,13 +50,15 @@ import stat
 import sys
 import warnings
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
+from importlib.metadata import version as package_version
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ledloc.board.description import Board, BoardError, load_board
+from ledloc.board.description import Board, BoardError, board_names, load_board
 from ledloc.build import BuildError
-from ledloc.emu.bench import Bench, BenchError
+from ledloc.emu.bench import Bench, BenchError, FirmwareMismatch
+from ledloc.emu.capi import EmulatorLibraryError
 from ledloc.host.client import ProtocolError, ReplyTimeout, ScannerClient
 from ledloc.host.locate import DEFAULT_STRATEGY, ESTIMATORS, ROBOT_RECOVERIES_MAX, STRATEGIES, locate
 from ledloc.host.ports import PortUnavailable, open_real_port
@@ -57,20 +67,24 @@ from ledloc.runs.bringup import BOOT_TIME_S, NO_IMAGE, bench_images, emulated_be
 if TYPE_CHECKING:
     from ledloc.faults.plan import FaultPlan
 
-FAILED = 1           # a failure, reported in one line
-NOT_LOCALIZED = 2    # localize: the fix ran, the robot was not localized
-BAD_PLAN = 2         # localize: the fault plan file is malformed (argparse's status for a bad option)
+OK = 0
+FAILED = 1           # the checked thing failed (no fix, a violation, a regression)
+USAGE = 2            # a bad option or input (argparse's own status)
+ENVIRONMENT = 3      # the machine lacks something: a port, a tool, a permission
+EXIT_STATUSES = ("exit status: 0 ok; 1 the checked thing failed (no fix, a violation, a regression, a "
+                 "timeout); 2 a usage or input error; 3 the environment (a missing port, tool or permission)")
 DEFAULT_SEED = 0     # the emulated bench's seed without --seed or a fault plan
 SERVE_STEP_S = 0.05  # a paced run returns to Python this often, so Ctrl-C is handled promptly
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # Ctrl-C, kill, its terminal closing
 STDIN_FD = 0
 CONTROL_CHUNK = 4096  # bytes of stdin read at a time
+TRACE_VCD, TRACE_RADIO_LOG = Path("build/trace/locate.vcd"), Path("build/trace/locate.asc")
 
 
 class CliError(RuntimeError):
     """A failure to report as one line and a non-zero exit (status)."""
 
-    def __init__(self, reason: str, status: int = FAILED):
+    def __init__(self, reason: str, status: int = USAGE):
         super().__init__(reason)
         self.status = status
 
@@ -96,7 +110,7 @@ def scanner_session(args: argparse.Namespace,
         try:
             port = open_real_port(args.port, board.scanner.uart_baud)
         except PortUnavailable as exc:
-            raise CliError(str(exc)) from None
+            raise CliError(str(exc), ENVIRONMENT) from None
         with port:
             yield ScannerClient(port, reply_timeout=timeout), None
         return
@@ -117,7 +131,10 @@ def bench_images_of(args: argparse.Namespace, board: Board) -> dict[str, Path]:
         if file != NO_IMAGE and not Path(file).is_file():
             raise CliError(f"--image {item}: no such file")
         overrides[role] = None if file == NO_IMAGE else Path(file)
-    return bench_images(board, overrides)
+    try:
+        return bench_images(board, overrides)
+    except BenchError as exc:  # a slot the board has not, or every slot emptied: the options are wrong
+        raise CliError(str(exc)) from None
 
 
 def where(args: argparse.Namespace, board: Board) -> str:
@@ -137,7 +154,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
     for key, value in rows:
         print(f"{key:<{width}}  {value}")
     if ident.board != board.revision:
-        raise CliError(f"the scanner runs firmware for {ident.board}, the board file is {board.revision}")
+        raise CliError(f"the scanner runs firmware for {ident.board}, the board file is {board.revision}",
+                       FAILED)
     return 0
 
 
@@ -179,16 +197,18 @@ def _fault_plan(args: argparse.Namespace, board: Board) -> FaultPlan | None:
     try:
         return FaultPlan.load(args.faults, board)
     except FaultPlanError as exc:
-        raise CliError(str(exc), BAD_PLAN) from None
+        raise CliError(str(exc), USAGE) from None
 
 
 def cmd_localize(args: argparse.Namespace) -> int:
-    from ledloc.commands.localize import Report, check_against_reference, summary, table
+    from ledloc.commands.localize import Report, check_against_reference, legend, summary, table
 
     board = load_board(args.board)
     plan = _fault_plan(args, board)
     args.seed = bench_seed(args, None if plan is None else plan.seed)
     poses = _localize_poses(args, board)
+    if args.png:
+        output_files((args.png, None))
     reports = []
     with scanner_session(args, board) as (client, bench):
         client.wait_ready()
@@ -216,6 +236,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
             if len(reports) > 1:
                 print(f"--- fix {i + 1} of {len(reports)}")
             print(table(report) + "\n")
+        print(legend(board.matrix.pitch_mm) + "\n")
         if len(reports) > 1:
             for key, value in summary(reports).items():
                 print(f"{key:<22} {'-' if value is None else f'{value:.4g}'}")
@@ -224,36 +245,59 @@ def cmd_localize(args: argparse.Namespace) -> int:
 
         for report, path in zip(reports, _png_paths(args.png, len(reports)), strict=True):
             draw(report, path)
-    return 0 if all(r.fix.ok for r in reports) else NOT_LOCALIZED
+    return OK if all(r.fix.ok for r in reports) else FAILED
+
+
+def output_files(*paths: tuple[Path, Path | None]) -> None:
+    """Output files' folders, each (path, its default): a default one is made; one the user named
+    must exist (a typo would otherwise leave the output where nobody looks). All are checked before
+    any is made."""
+    for path, default in paths:
+        if path != default and not path.parent.is_dir():
+            raise CliError(f"{path}: the folder {path.parent} does not exist (make it first)", USAGE)
+    for path, _ in paths:
+        path.parent.mkdir(parents=True, exist_ok=True)
 
 
 def cmd_trace(args: argparse.Namespace) -> int:
-    from ledloc.commands.localize import Report, check_against_reference, table
-    from ledloc.commands.trace import recording
+    from ledloc.commands.localize import Report, check_against_reference, legend, table
+    from ledloc.commands.trace import TraceOutputError, check_suffixes, recording
     from ledloc.runs.poses import default_pose, parse_pose
 
     args.seed = bench_seed(args)
     board = load_board(args.board)
     try:
         pose = parse_pose(args.pose) if args.pose else default_pose(board)
-    except ValueError as exc:
-        raise CliError(str(exc)) from None
+        check_suffixes(args.vcd, args.radio_log)
+    except (ValueError, TraceOutputError) as exc:
+        raise CliError(str(exc), USAGE) from None
+    window = (args.start, args.end)
+    if any(t is not None and t < 0 for t in window) or None not in window and args.start >= args.end:
+        raise CliError(f"--from {args.start} --to {args.end}: a window of simulated time wants "
+                       "0 <= --from < --to", USAGE)
+    output_files((args.vcd, TRACE_VCD), (args.radio_log, TRACE_RADIO_LOG))
     with emulated_bench(board, bench_images_of(args, board), seed=args.seed, boot=False) as bench:
-        # recorded from power-up on, so that the drivers' set-up (the radio's registers) is in it
-        with recording(bench, board, args.vcd, args.radio_log) as rec:
-            bench.run_for(BOOT_TIME_S)
-            client = scanner_client(bench, board)
-            client.wait_ready()
-            if "robot" in bench.boards:
-                bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
-            start = bench.now
-            fix = locate(client, board, args.strategy, args.estimator, trace=True)
-            elapsed = bench.now - start
+        try:
+            # recorded from power-up on, so that the drivers' set-up (the radio's registers) is in it
+            with recording(bench, board, args.vcd, args.radio_log, window) as rec:
+                bench.run_for(BOOT_TIME_S)
+                client = scanner_client(bench, board)
+                client.wait_ready()
+                if "robot" in bench.boards:
+                    bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
+                start = bench.now
+                fix = locate(client, board, args.strategy, args.estimator, trace=True)
+                elapsed = bench.now - start
+        except TraceOutputError as exc:
+            raise CliError(str(exc), USAGE) from None
     report = Report(board, fix, pose, check_against_reference(board, pose, fix, elapsed))
     print(table(report) + "\n")
-    print(f"vcd        {rec.vcd} ({rec.signals} signals, {elapsed:.3f} s simulated)")
-    print(f"radio log  {rec.radio_log} ({rec.packets} packets)")
-    return 0 if fix.ok else NOT_LOCALIZED
+    print(legend(board.matrix.pitch_mm) + "\n")
+    print(f"fix        {elapsed:.3f} s simulated, from {start:.6f} to {start + elapsed:.6f} s since the "
+          "bench started")
+    print(f"vcd        {rec.vcd} ({rec.signals} signals, {rec.start_s:.6f} to {rec.end_s:.6f} s)")
+    print(f"radio log  {rec.radio_log} ({rec.packets} packets, same time base)")
+    return OK if fix.ok else FAILED
 
 
 def _numbers(text: str, kind: type, option: str) -> tuple:
@@ -264,6 +308,41 @@ def _numbers(text: str, kind: type, option: str) -> tuple:
     if not values or any(not v > 0 for v in values):
         raise CliError(f"{option} values must be > 0, got {text!r}")
     return values
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from ledloc.commands.run import parse_duration, run_image, unescape
+
+    args.seed = bench_seed(args)
+    board = load_board(args.board)
+    try:
+        timeout = parse_duration(args.timeout)
+    except ValueError as exc:
+        raise CliError(str(exc), USAGE) from None
+    if not args.image.is_file():
+        raise CliError(f"{args.image}: no such image", USAGE)
+    try:
+        outcome = run_image(board, args.role, args.image, timeout, args.expect_text, args.fail_text,
+                            unescape(args.input or ""), args.seed, echo=sys.stdout)
+    except FirmwareMismatch as exc:
+        raise CliError(str(exc).splitlines()[0], USAGE) from None
+    if outcome.output and not outcome.output.endswith(b"\n"):
+        print(flush=True)  # the verdict on a line of its own
+    print(f"ledloc run: {outcome.reason} (t={outcome.t_s:.6f} s simulated)", file=sys.stderr)
+    return 0 if outcome.ok else FAILED
+
+
+def print_json(obj: object) -> None:
+    """One JSON object on stdout; a NaN (a figure with no sample) is null, as JSON has no NaN."""
+    def clean(o: object) -> object:
+        if isinstance(o, float) and math.isnan(o):
+            return None
+        if isinstance(o, dict):
+            return {k: clean(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [clean(v) for v in o]
+        return o
+    print(json.dumps(clean(obj), indent=2, allow_nan=False))
 
 
 def cmd_study(args: argparse.Namespace) -> int:
@@ -278,15 +357,25 @@ def cmd_study(args: argparse.Namespace) -> int:
                 device_poses=args.device_poses, jobs=args.jobs or os.cpu_count() or 1, seed=args.seed)
     board = load_board(args.board)
     try:
-        rows = run_study(plan, show_progress=not args.quiet)
+        rows = run_study(plan, show_progress=not (args.quiet or args.json) and sys.stderr.isatty())
     except ValueError as exc:
         raise CliError(str(exc)) from None
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(rows, args.out / "study.csv")
     pictures = plot(rows, args.out, board.robot.sensor_count)
+    if args.json:
+        from dataclasses import asdict
+
+        from ledloc.commands.study import comparisons
+
+        print_json({"board": board.revision, "rows": [asdict(r) for r in rows],
+                    "device_vs_reference": [{"device": asdict(d), "reference_value": r.value, "inside": ok}
+                                            for d, r, ok in comparisons(rows)],
+                    "files": [str(args.out / "study.csv"), *map(str, pictures)]})
+        return OK
     print(summary(rows, board.robot.sensor_count))
     print(f"\nwrote {args.out / 'study.csv'}" + "".join(f", {p}" for p in pictures))
-    return 0
+    return OK
 
 
 def cmd_tag(args: argparse.Namespace) -> int:
@@ -304,11 +393,18 @@ def cmd_tag(args: argparse.Namespace) -> int:
 def cmd_check_board(args: argparse.Namespace) -> int:
     from ledloc.commands.check_board import check, report
 
+    if not Path(args.file).is_file() and args.file not in board_names():
+        raise CliError(f"{args.file}: no such board file or revision (revisions: {', '.join(board_names())})")
     findings = check(args.file)
-    print(report(findings))
     failed = [f for f in findings if not f.ok]
+    if args.json:
+        print_json({"file": str(args.file), "ok": not failed,
+                    "findings": [{"check": f.check, "ok": f.ok, "detail": f.detail} for f in findings]})
+    else:
+        print(report(findings))
     if failed:
-        raise CliError(f"{args.file}: {failed[0].check}: {failed[0].detail}")
+        detail = failed[0].detail.removeprefix(f"{args.file}: ")  # the loader's reasons name the file
+        raise CliError(f"{args.file}: {failed[0].check}: {detail}", FAILED)
     return 0
 
 
@@ -322,10 +418,16 @@ def cmd_compare_boards(args: argparse.Namespace) -> int:
                        args.jobs or os.cpu_count() or 1)
     except IncomparableBoards as exc:
         raise CliError(str(exc)) from None
-    print(report(rows, load_board(args.a).revision, load_board(args.b).revision))
+    a, b = load_board(args.a).revision, load_board(args.b).revision
     regressions = [r.figure for r in rows if r.regression]
+    if args.json:
+        from dataclasses import asdict
+
+        print_json({"a": a, "b": b, "figures": [asdict(r) for r in rows], "regressions": regressions})
+    else:
+        print(report(rows, a, b))
     if regressions:
-        raise CliError(f"{args.b} regresses against {args.a} on {', '.join(regressions)}")
+        raise CliError(f"{args.b} regresses against {args.a} on {', '.join(regressions)}", FAILED)
     return 0
 
 
@@ -334,16 +436,37 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     if args.runs < 1 or args.fixes < 1:
         raise CliError(f"--runs and --fixes want counts >= 1, got {args.runs} and {args.fixes}")
+    if args.out:
+        output_files((args.out, None))
     result = measure(args.runs, args.board, args.fixes)
-    print(report(result))
     if args.json:
-        write_json(result, args.json)
-    return 0
+        print_json(result)
+    else:
+        print(report(result))
+    if args.out:
+        write_json(result, args.out)
+    return OK
 
 
-CONTROL_HELP = ("commands on stdin, one per line: pose X,Y,HEADING | ambient LUX | height MM | noise MV "
-                "(each answered 'ok ...' or 'error ...' on stdout); when stdin is a pipe or socket, its "
-                "end stops the emulator")
+CONTROL_HELP = ("commands on stdin, one per line: pose X,Y,HEADING | ambient LUX (0..120000) | height MM "
+                "(0.1..the robot's diameter) | noise MV (0..AVCC) (each answered 'ok ...' or 'error ...' "
+                "on stdout); when stdin is a pipe or socket, its end stops the emulator")
+
+
+CONTROLS = {"ambient": "ambient_lux", "height": "height_mm", "noise": "noise_mv"}  # word -> bench.light's
+SUNLIGHT_MAX_LUX = 120_000.0  # direct midday sunlight, the brightest ambient light there is (~1.2e5 lx)
+HEIGHT_MIN_MM = 0.1           # an LDR face on the LED's lens, not through it
+
+
+def control_limits(board: Board) -> dict[str, tuple[float, float, str]]:
+    """What emulate's control channel accepts for each quantity: (low, high, why), from the board."""
+    robot = board.robot
+    return {
+        "ambient": (0.0, SUNLIGHT_MAX_LUX, "lx, from darkness to direct sunlight"),
+        "height": (HEIGHT_MIN_MM, robot.diameter_mm, "mm, the LDRs sit under the robot's chassis, no higher "
+                   "than the robot is wide"),
+        "noise": (0.0, float(robot.avcc_mv), "mV, at most the ADC's whole range (AVCC)"),
+    }
 
 
 def control(bench: Bench, line: str) -> str:
@@ -356,10 +479,13 @@ def control(bench: Bench, line: str) -> str:
             pose = parse_pose(value)
             bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
             return f"ok pose {pose.x:g},{pose.y:g},{pose.heading_deg:g}"
-        setters = {"ambient": "ambient_lux", "height": "height_mm", "noise": "noise_mv"}
-        if word in setters:
-            setattr(bench.light, setters[word], float(value))
-            return f"ok {word} {float(value):g}"
+        if word in CONTROLS:
+            attribute, (low, high, why) = CONTROLS[word], control_limits(bench.light.board)[word]
+            number = float(value)
+            if not low <= number <= high:  # NaN too
+                raise ValueError(f"{value} is outside {low:g}..{high:g} ({why})")
+            setattr(bench.light, attribute, number)
+            return f"ok {word} {number:g}"
     except (ValueError, BenchError) as exc:
         return f"error {word}: {str(exc).splitlines()[0]}"
     return f"error unknown command {line.strip()!r}; {CONTROL_HELP}"
@@ -409,10 +535,27 @@ def cmd_emulate(args: argparse.Namespace) -> int:
 
     for signum in STOP_SIGNALS:
         signal.signal(signum, on_signal)
+    if args.link is not None and (os.path.lexists(args.link) or not args.link.parent.is_dir()):
+        raise CliError(f"--link {args.link}: " + ("exists already (the link is made new and removed at "
+                       "exit)" if os.path.lexists(args.link) else f"the folder {args.link.parent} does not "
+                       "exist"), USAGE)
     channel = ControlChannel(STDIN_FD)
-    with emulated_bench(board, bench_images_of(args, board), seed=args.seed) as bench:
+    with emulated_bench(board, bench_images_of(args, board), seed=args.seed) as bench, ExitStack() as serving:
         path = bench.open_pty("scanner")
         print(f"scanner UART on {path} ({board.scanner.uart_baud} 8N1); Ctrl-C stops", flush=True)
+        if args.link is not None:
+            os.symlink(path, args.link)
+            serving.callback(args.link.unlink, missing_ok=True)
+            print(f"link {args.link} -> {path} (removed at exit)", flush=True)
+        if args.rfc2217 is not None:
+            from ledloc.host.rfc2217 import Rfc2217Server
+
+            try:
+                server = Rfc2217Server(path, args.rfc2217)
+            except OSError as exc:
+                raise CliError(f"--rfc2217 {args.rfc2217}: {exc.strerror or exc}", ENVIRONMENT) from None
+            serving.callback(server.close)
+            print(f"RFC 2217 server on rfc2217://127.0.0.1:{server.port} (this machine only)", flush=True)
         if args.gdb:
             target, _, port = args.gdb.partition(":")
             try:
@@ -482,7 +625,9 @@ def fix_options(p: argparse.ArgumentParser, pose: bool = True, strategy: bool = 
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ledloc", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="ledloc", description=__doc__.split("\n\n")[0],
+                                     epilog=EXIT_STATUSES)
+    parser.add_argument("--version", action="version", version=f"ledloc {package_version('ledloc')}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def common(p: argparse.ArgumentParser, plan: bool = False) -> None:
@@ -513,11 +658,35 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trace", help="record one fix to a VCD and a python-can log of the radio traffic")
     common(p)
     fix_options(p)
-    p.add_argument("--vcd", type=Path, default=Path("build/trace/locate.vcd"),
-                   help="the VCD to write (default build/trace/locate.vcd)")
-    p.add_argument("--radio-log", type=Path, default=Path("build/trace/locate.asc"),
-                   help="the python-can log to write, .asc or .blf (default build/trace/locate.asc)")
+    p.add_argument("--vcd", type=Path, default=TRACE_VCD,
+                   help=f"the VCD to write, .vcd or .vcd.gz (default {TRACE_VCD}; another folder must exist)")
+    p.add_argument("--radio-log", type=Path, default=TRACE_RADIO_LOG,
+                   help=f"the python-can log to write, .asc or .blf (default {TRACE_RADIO_LOG})")
+    p.add_argument("--from", dest="start", type=float, metavar="S",
+                   help="write from this simulated time on (seconds since the bench started; default: "
+                        "the fix's start)")
+    p.add_argument("--to", dest="end", type=float, metavar="S",
+                   help="write up to this simulated time (default: the fix's end)")
     p.set_defaults(func=cmd_trace)
+
+    p = sub.add_parser("run", help="one image on the emulated bench, judged by its UART output",
+                       description="Run IMAGE as ROLE on the board's rig (the other board runs the board's "
+                                   "own build) and judge it by the role's UART, which is echoed on stdout. "
+                                   "Exit 0: the expected text appeared (or, without --expect-text, the "
+                                   "timeout passed); 1: the fail text appeared, the expected text did not "
+                                   "within the timeout, or the board crashed; 2: a bad option or image; "
+                                   "3: the emulator or the toolchain is missing.")
+    common(p)
+    p.add_argument("image", type=Path, help="the ELF to run (built for the board and the role)")
+    p.add_argument("--role", choices=("scanner", "robot"), default="scanner",
+                   help="which board IMAGE is (default scanner)")
+    p.add_argument("--timeout", default="1s",
+                   help="simulated time to run at most: 2s, 500ms, 250us, a bare number is ms (default 1s)")
+    p.add_argument("--expect-text", metavar="TEXT", help="succeed as soon as the UART output contains TEXT")
+    p.add_argument("--fail-text", metavar="TEXT", help="fail as soon as the UART output contains TEXT")
+    p.add_argument("--input", metavar="TEXT",
+                   help="write TEXT to the board's UART at the start (\\n, \\r, \\t escapes), e.g. 'ID\\n'")
+    p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("study", help="the paper's simulation study (section 4, Figs. 19-22)")
     p.add_argument("--board", default="rev-a", help="board revision or board file (default rev-a)")
@@ -535,7 +704,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=1, help="pose seed (default 1)")
     p.add_argument("--out", type=Path, default=Path("build/study"),
                    help="output folder (default build/study)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (none unless stderr is a terminal)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
     p.set_defaults(func=cmd_study)
 
     p = sub.add_parser("tag", help="add the bench's .mmcu tags to an ELF built elsewhere")
@@ -547,6 +717,7 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("check-board", help="check a board revision before it is fabricated")
     p.add_argument("file", help="the board file (or a revision name)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
     p.set_defaults(func=cmd_check_board)
 
     p = sub.add_parser("compare-boards", help="the same seeded poses on two revisions, side by side")
@@ -556,13 +727,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--poses", type=int, default=50, help="seeded poses (default 50)")
     p.add_argument("--seed", type=int, default=1, help="pose seed (default 1)")
     p.add_argument("--jobs", type=int, default=0, help="worker processes (default: every core)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
     p.set_defaults(func=cmd_compare_boards)
 
     p = sub.add_parser("bench", help="the benchmarks: emulator MHz vs plain simavr, fixes per second")
     p.add_argument("--board", default="rev-a", help="board revision or board file (default rev-a)")
     p.add_argument("--runs", type=int, default=5, help="runs per figure, the median is reported (default 5)")
     p.add_argument("--fixes", type=int, default=10, help="fixes per run for the fix figures (default 10)")
-    p.add_argument("--json", type=Path, metavar="FILE", help="also write the figures to FILE")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
+    p.add_argument("--out", type=Path, metavar="FILE", help="also write the figures to FILE (JSON)")
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("identify", help="ask the scanner who it is")
@@ -577,6 +750,11 @@ def _parser() -> argparse.ArgumentParser:
     common(p)
     p.add_argument("--fast", action="store_true", help="run as fast as possible, not paced to the wall clock")
     p.add_argument("--duration", type=float, help="stop after this many simulated seconds")
+    p.add_argument("--link", type=Path, metavar="PATH",
+                   help="also a symlink PATH to the pty, a fixed name for tools (made new, removed at exit)")
+    p.add_argument("--rfc2217", type=int, metavar="PORT",
+                   help="also serve the UART with RFC 2217 on 127.0.0.1:PORT (0: a free port; pyserial's "
+                        "rfc2217://127.0.0.1:PORT)")
     p.add_argument("--gdb", metavar="BOARD[:PORT]",
                    help="a GDB remote stub on 127.0.0.1 for BOARD (scanner or robot); the bench waits for "
                         "avr-gdb, and simulated time stops while it holds the board")
@@ -591,11 +769,25 @@ def _parser() -> argparse.ArgumentParser:
                    help="the TCP port of the page (default 0: a free one; the URL is printed)")
     p.add_argument("--port", help="a real scanner's serial device instead of the emulated bench")
     p.set_defaults(func=cmd_view)
+    for command in sub.choices.values():
+        command.epilog = f"{command.epilog}\n\n{EXIT_STATUSES}" if command.epilog else EXIT_STATUSES
     return parser
 
 
-_FAILURES: tuple[type[Exception], ...] = (CliError, BoardError, BuildError, BenchError, ReplyTimeout,
-                                          ProtocolError, OSError)
+# The exit status of each kind of failure (the first that matches; EXIT_STATUSES).
+_STATUS_OF: tuple[tuple[type[Exception], int], ...] = (
+    (BoardError, USAGE), (FirmwareMismatch, USAGE),                    # the input is wrong
+    (PortUnavailable, ENVIRONMENT), (BuildError, ENVIRONMENT), (EmulatorLibraryError, ENVIRONMENT),
+    (BenchError, FAILED), (ReplyTimeout, FAILED), (ProtocolError, FAILED),  # the device failed
+    (OSError, ENVIRONMENT),                                            # a file, a permission
+)
+
+
+def exit_status(exc: Exception) -> int | None:
+    """The exit status of a failure, None for an exception that is a bug (it propagates)."""
+    if isinstance(exc, CliError):
+        return exc.status
+    return next((status for kind, status in _STATUS_OF if isinstance(exc, kind)), None)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -608,6 +800,9 @@ def main(argv: list[str] | None = None) -> int:
     warnings.showwarning = one_line  # type: ignore[assignment]
     try:
         return func(args)
-    except _FAILURES as exc:
+    except Exception as exc:
+        status = exit_status(exc)
+        if status is None:
+            raise
         print(f"ledloc {args.command}: {exc}".splitlines()[0], file=sys.stderr)
-        return exc.status if isinstance(exc, CliError) else FAILED
+        return status

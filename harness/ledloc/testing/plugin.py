@@ -9,10 +9,18 @@ default (see `resolve`).
   --bench-seed=N       seed of the emulated bench (default 0)
 
 Fixtures: `ledloc_settings`, `board`, `firmware`, `bench` (emulated only), `scanner_port` (a pyserial
-port either way), `scanner` (the host client). Tests marked `emulator_only` need white-box access to
-the emulated bench and are skipped against real hardware. The report header names the board, bench,
-bench seed and hypothesis profile; under pytest-xdist every worker runs with the same ones (one
-bench per test or module, its own ptys; nothing is shared between workers but the build lock).
+port either way), `scanner` (the host client), `dut` (each board's UART with expect(pattern, timeout),
+ledloc.testing.dut), `vcd_recorder` (a VCD recorder of the display and radio signals on the bench).
+
+A test on the `bench` fixture that fails leaves its artefacts (ledloc.testing.artefacts) under
+--artefacts (default build/artefacts)/<test id>/, named in the failure report: each board's UART
+log, the host transcript, the radio log and, with a recorder attached (`vcd_recorder`, or
+--ledloc-vcd for every bench), a VCD of the last simulated interval.
+
+Tests marked `emulator_only` need white-box access to the emulated bench and are skipped against
+real hardware. The report header names the board, bench, bench seed and hypothesis profile; under
+pytest-xdist every worker runs with the same ones (one bench per test or module, its own ptys;
+nothing is shared between workers but the build lock).
 """
 
 from __future__ import annotations
@@ -30,10 +38,14 @@ from ledloc.build import build_emulator, build_firmware
 from ledloc.emu import stackpeak
 from ledloc.emu.bench import Bench
 from ledloc.emu.serial import EmulatedSerial
+from ledloc.emu.vcd import VcdRecorder
+from ledloc.emu.wiring import display_signals, radio_signals
 from ledloc.host.client import ScannerClient
 from ledloc.host.ports import PortUnavailable, open_real_port
 from ledloc.paths import BUILD_DIR
 from ledloc.runs.bringup import emulated_bench
+from ledloc.testing.artefacts import UartRing, folder_for, write_artefacts
+from ledloc.testing.dut import Dut
 from ledloc.testing.examples import BASE_MAX_EXAMPLES, DEV_EXAMPLES_FACTOR
 
 # name: (environment variable, default, help)
@@ -52,6 +64,10 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         group.addoption(flag, dest=f"ledloc_{name}", default=None,
                         help=f"{help_text} (env {env}, ini ledloc_{name}, default {default!r})")
         parser.addini(f"ledloc_{name}", help_text, default=None)
+    group.addoption("--artefacts", dest="ledloc_artefacts", default=None, metavar="DIR",
+                    help="where a failed test's artefacts go, one folder per test (default build/artefacts)")
+    group.addoption("--ledloc-vcd", dest="ledloc_vcd", action="store_true",
+                    help="attach a VCD recorder to every bench, for the artefacts of a failed test")
 
 
 # Hypothesis profiles: `ci` is reproducible (derandomized: the same examples every run, so a CI
@@ -74,6 +90,16 @@ def pytest_configure(config: pytest.Config) -> None:
         profile = "ci" if os.environ.get("CI") else "dev"
         settings.load_profile(profile)
     config.stash[PROFILE_KEY] = profile
+    check_bench_options(config)
+
+
+def check_bench_options(config: pytest.Config) -> None:
+    """The bench options, checked once at start-up: a bad one is one usage error, not one per test."""
+    bench, port = resolve(config, "bench"), resolve(config, "port")
+    if bench not in ("emu", "serial"):
+        raise pytest.UsageError(f"--bench must be emu or serial, not {bench!r}")
+    if bench == "serial" and not port:
+        raise pytest.UsageError("--bench=serial needs --port (or LEDLOC_PORT), e.g. /dev/ttyACM0")
 
 
 def _seeds(config: pytest.Config) -> dict[str, str]:
@@ -110,22 +136,35 @@ class Settings:
 
 @pytest.fixture(scope="session")
 def ledloc_settings(pytestconfig: pytest.Config) -> Settings:
-    s = Settings(bench=resolve(pytestconfig, "bench"), port=resolve(pytestconfig, "port"),
-                 board=resolve(pytestconfig, "board"), seed=int(resolve(pytestconfig, "bench_seed")))
-    if s.bench not in ("emu", "serial"):
-        raise pytest.UsageError(f"--bench must be emu or serial, not {s.bench!r}")
-    if s.bench == "serial" and not s.port:
-        raise pytest.UsageError("--bench=serial needs --port (or LEDLOC_PORT), e.g. /dev/ttyACM0")
-    return s
+    return Settings(bench=resolve(pytestconfig, "bench"), port=resolve(pytestconfig, "port"),
+                    board=resolve(pytestconfig, "board"), seed=int(resolve(pytestconfig, "bench_seed")))
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     if resolve(config, "bench") == "emu":
         return
-    skip = pytest.mark.skip(reason="needs the emulated bench (white-box access to simulated pins and time)")
     for item in items:
         if "emulator_only" in item.keywords:
-            item.add_marker(skip)
+            item.add_marker(pytest.mark.skip(reason=real_bench_lacks(item)))
+
+
+# What a fixture gives that a real scanner on a serial port cannot.
+EMULATED_ONLY = {
+    "bench": "the emulated bench's simulated time, pins and parts",
+    "rig": "the emulated bench's simulated time, pins and parts",
+    "firmware": "firmware images the harness builds and loads (a real board is flashed by hand)",
+    "dut": "the robot's UART and simulated timeouts",
+    "vcd_recorder": "a VCD of the boards' internal signals",
+}
+
+
+def real_bench_lacks(item: pytest.Item) -> str:
+    """The skip reason on a serial bench: what the test needs that a real scanner cannot give."""
+    marker = item.get_closest_marker("emulator_only")
+    needs = [str(a) for a in (marker.args if marker else ())]
+    needs += sorted({EMULATED_ONLY[f] for f in getattr(item, "fixturenames", ()) if f in EMULATED_ONLY})
+    return "a real scanner cannot give what this test needs: " + ("; ".join(needs) or
+                                                                 "white-box access to the emulated bench")
 
 
 @pytest.fixture(scope="session")
@@ -142,11 +181,63 @@ def firmware(board: Board, ledloc_settings: Settings) -> dict[str, Path]:
     return build_firmware(board)
 
 
+@dataclass
+class Watched:
+    """A test's bench and what its artefacts are made of, if it fails."""
+
+    bench: Bench
+    ring: UartRing
+    recorder: VcdRecorder | None = None
+
+
+WATCHED = pytest.StashKey[Watched]()
+
+
 @pytest.fixture
-def bench(board: Board, firmware: dict[str, Path], ledloc_settings: Settings) -> Iterator[Bench]:
+def bench(request: pytest.FixtureRequest, board: Board, firmware: dict[str, Path],
+          ledloc_settings: Settings) -> Iterator[Bench]:
     """A fresh emulated bench: both boards and the display chips, booted."""
     with emulated_bench(board, firmware, seed=ledloc_settings.seed) as b:
+        watched = request.node.stash[WATCHED] = Watched(b, UartRing(b))
+        if request.config.getoption("ledloc_vcd"):
+            watched.recorder = VcdRecorder(b, display_signals(board) + radio_signals(board))
         yield b
+
+
+@pytest.fixture
+def vcd_recorder(request: pytest.FixtureRequest, bench: Bench, board: Board) -> VcdRecorder:
+    """A VCD recorder of the display and radio signals from now on; a failed test's artefacts get
+    the last simulated interval of it."""
+    watched = request.node.stash[WATCHED]
+    if watched.recorder is None:
+        watched.recorder = VcdRecorder(bench, display_signals(board) + radio_signals(board))
+    return watched.recorder
+
+
+@pytest.fixture
+def dut(bench: Bench) -> Dut:
+    """Each board's UART with expect(pattern, timeout) in simulated time: dut.scanner, dut.robot."""
+    return Dut(bench)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Iterator[None]:
+    outcome = yield
+    report = outcome.get_result()
+    watched = item.stash.get(WATCHED, None)
+    if watched is None or not report.failed or report.when not in ("setup", "call"):
+        return
+    root = Path(item.config.getoption("ledloc_artefacts") or item.config.rootpath / "build" / "artefacts")
+    folder = folder_for(root, item.nodeid)
+    try:
+        files = write_artefacts(folder, watched.bench, watched.ring, watched.recorder)
+        text = f"in {folder}: " + ", ".join(p.name for p in files)
+    except Exception as exc:  # noqa: BLE001 - the report must survive a bench that cannot tell more
+        text = f"could not be written to {folder}: {exc}"
+    if hasattr(report.longrepr, "addsection"):  # in the failure's own report
+        report.longrepr.addsection("ledloc artefacts", text)
+    else:
+        report.sections.append(("ledloc artefacts", text))
 
 
 @pytest.fixture
