@@ -29,6 +29,7 @@ __all__ = [
     "Board",
     "BoardError",
     "Controller",
+    "Drive",
     "Latch",
     "Ldr",
     "Matrix",
@@ -318,6 +319,26 @@ class Ldr:
 
 
 @dataclass(frozen=True)
+class Drive:
+    """[robot.drive]: the two continuous-rotation servos (FS90R class), their wheels and the stop rule."""
+
+    servo_supply_mv: int = spec(positive)
+    neutral_us: int = spec(positive)
+    dead_band_us: int = spec(non_negative)
+    full_speed_offset_us: int = spec(positive)
+    pulse_min_us: int = spec(positive)
+    pulse_max_us: int = spec(positive)
+    frame_us: int = spec(positive)
+    frame_min_us: int = spec(positive)
+    frame_max_us: int = spec(positive)
+    no_load_rpm: float = spec(positive)
+    tau_ms: float = spec(positive)
+    wheel_diameter_mm: float = spec(positive)
+    wheel_base_mm: float = spec(positive)
+    silence_timeout_ms: int = spec(positive)
+
+
+@dataclass(frozen=True)
 class Optics:
     led_intensity_cd: float = spec(positive)
     # The cos^m beam needs 0 < half angle < 90 degrees for m = -ln 2 / ln cos(half angle) to be finite.
@@ -365,6 +386,7 @@ class Board:
     robot: Robot
     matrix: Matrix
     ldr: Ldr
+    drive: Drive
     optics: Optics
     radio: Radio
     timing: Timing
@@ -435,7 +457,7 @@ _SECTIONS: dict[str, type] = {
     "timing": Timing,
 }
 # Sub-tables of a section that are sections of their own (not fields of the section's dataclass).
-_SUBTABLES = {"robot": ("ldr",)}
+_SUBTABLES = {"robot": ("ldr", "drive")}
 
 
 def _build_board(path: Path, source: bytes, data: dict[str, Any]) -> Board:
@@ -445,6 +467,7 @@ def _build_board(path: Path, source: bytes, data: dict[str, Any]) -> Board:
         for name, cls in _SECTIONS.items()
     }
     ldr = _build(Ldr, _table(data["robot"], "ldr", "robot"), "robot.ldr")
+    drive = _build(Drive, _table(data["robot"], "drive", "robot"), "robot.drive")
     identity = built.pop("board")
     return Board(
         revision=identity.revision,
@@ -453,6 +476,7 @@ def _build_board(path: Path, source: bytes, data: dict[str, Any]) -> Board:
         source_bytes=source,
         data=data,
         ldr=ldr,
+        drive=drive,
         **built,
     )
 
@@ -789,6 +813,37 @@ def _addresses_fit_width(board: Board) -> Problems:
             yield f"radio.{name}", f"{reason} {2 * radio.address_width}"
 
 
+def _servo_pulses_consistent(board: Board) -> Problems:
+    """The speed curve inside the servo's pulse range, and both servos' pulses inside one frame (the
+    robot sends them one after the other, firmware/robot/servo.c)."""
+    d = board.drive
+    if d.dead_band_us >= d.full_speed_offset_us:
+        yield "robot.drive.dead_band_us", (
+            f"{d.dead_band_us} us must be below full_speed_offset_us ({d.full_speed_offset_us})")
+    if d.pulse_min_us >= d.pulse_max_us:
+        yield "robot.drive.pulse_min_us", f"{d.pulse_min_us} us must be below pulse_max_us ({d.pulse_max_us})"
+    low, high = d.neutral_us - d.full_speed_offset_us, d.neutral_us + d.full_speed_offset_us
+    if low < d.pulse_min_us or high > d.pulse_max_us:
+        yield "robot.drive.full_speed_offset_us", (
+            f"full speed at {low}..{high} us lies outside the pulse range "
+            f"{d.pulse_min_us}..{d.pulse_max_us} us")
+    if not d.frame_min_us <= d.frame_us <= d.frame_max_us:
+        yield "robot.drive.frame_us", (
+            f"{d.frame_us} us is outside frame_min_us..frame_max_us ({d.frame_min_us}..{d.frame_max_us})")
+    if 2 * high >= d.frame_us:
+        yield "robot.drive.frame_us", f"{d.frame_us} us does not hold two full-speed pulses of {high} us"
+
+
+def _drive_fits_robot(board: Board) -> Problems:
+    d = board.drive
+    if d.wheel_base_mm > board.robot.diameter_mm:
+        yield "robot.drive.wheel_base_mm", (
+            f"{d.wheel_base_mm} mm is wider than the robot ({board.robot.diameter_mm} mm)")
+    if d.silence_timeout_ms * 1000 < 2 * d.frame_us:
+        yield "robot.drive.silence_timeout_ms", (
+            f"{d.silence_timeout_ms} ms is shorter than two servo frames ({2 * d.frame_us} us)")
+
+
 _RULES: tuple[Callable[[Board], Problems], ...] = (
     _package_is_known,
     _bootloader_fits_a_boot_section,
@@ -808,4 +863,6 @@ _RULES: tuple[Callable[[Board], Problems], ...] = (
     _latches_inside_grid,
     _latches_disjoint,
     _addresses_fit_width,
+    _servo_pulses_consistent,
+    _drive_fits_robot,
 )

@@ -156,6 +156,8 @@ def _header_sections(board: Board, controller: Controller) -> Iterator[tuple[str
     yield f"[{role}.pins]", _pin_defines(controller)
     # The robot decides light with its LDRs; the scanner holds each frame until they have settled.
     yield "[robot.ldr]", _flatten("BOARD_LDR", board.ldr)
+    # The robot drives the servos; the scanner checks DRIVE's speeds (and steers it, later) with them.
+    yield "[robot.drive]", _flatten("BOARD_DRIVE", board.drive)
     if controller is board.scanner:  # it computes the robot's pose from where the sensors sit on it
         yield "[robot] geometry", _robot_geometry(board)
     for section in ("matrix", "optics", "radio", "timing"):
