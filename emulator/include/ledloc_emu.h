@@ -232,6 +232,19 @@ double lle_ldr_illuminance(lle_bench_t *bench, const char *part, int k);
 double lle_ldr_resistance(lle_bench_t *bench, const char *part, int k);
 double lle_ldr_voltage_mv(lle_bench_t *bench, const char *part, int k);
 
+/* --- motion: the robot's servo wheels and its drive (emulator/parts/servo.h, drive.h, src/motion.c) - */
+/* Tie two servo parts (left, right wheel) to a drive part, and the drive to an ldr part (NULL: none),
+ * all on one board: from now on the LDRs see the floor from the pose the drive integrates. */
+int lle_drive_link(lle_bench_t *bench, const char *drive, const char *left, const char *right, const char *ldr);
+/* Put the robot at a pose now (mm, mm, degrees; the LDRs follow); read the pose at the board's present. */
+int lle_drive_set_pose(lle_bench_t *bench, const char *drive, double x_mm, double y_mm, double heading_deg);
+int lle_drive_pose(lle_bench_t *bench, const char *drive, double *pose);
+/* Wheel 0 (left) or 1 (right): its ground speed now, m/s, forward positive (slip, mismatch included). */
+double lle_drive_wheel_speed(lle_bench_t *bench, const char *drive, int wheel);
+/* A servo now: what 0 = shaft speed, 1 = its target (rad/s, CCW seen from the shaft end positive),
+ * 2 = the width of the last whole pulse (us, 0 before the first). NaN for a bad part or what. */
+double lle_servo_speed(lle_bench_t *bench, const char *servo, int what);
+
 #ifdef __cplusplus
 }
 #endif

@@ -54,6 +54,22 @@
  * Above 10 kHz the CdS lag (tau ~ tens of ms) leaves a ripple of < 1e-3 of the light's, while the
  * sub-steps cost grows with f: refused.
  *
+ * Motion (ldr_follow: the drive part gives the pose while the robot drives, src/motion.c). The light now
+ * changes continuously with the pose, and between changes of the lit set it is integrated over
+ * sub-steps, each exactly (the closed form above) with the light of the pose at its midpoint (midpoint
+ * rule; the pose itself is the drive's, exact to < 1 um). A sub-step lasts at most min(tau) / 8 and
+ * moves no LDR by more than height / 32 (the light's spatial scale is the height, not the pitch: one
+ * LED's light, E ~ (r^2 + h^2)^-p with p = (m + 3) / 2 ~ 3.9, has |d ln E / ds| <= p / h, at r = h; a
+ * sum of LEDs no more). The speed bound is the drive's (v + w R over the interval). To leading order the
+ * conductance's relative error along the motion is then at most
+ *     B = k ds / 96 + ds^2 (2 gamma p / h^2 + k^2) / 24,   k = gamma p / h, ds = h / 32
+ * (the midpoint rule's error per sub-step, h^3/24 of the target's curvature and h^3/(12 tau) of its slope,
+ * accumulated over the lag's memory tau): B = gamma p / 3072 + (2 gamma p + (gamma p)^2) / 24576, 0.12 %
+ * on rev-a, 0.14 % on rev-b, whatever the speed. tests/parts/test_ldr_motion.py checks it against a
+ * fine-step reference. A robot standing still (speed bound exactly 0) takes the exact static path above;
+ * when it comes to rest the table is rebuilt for the pose it stopped at. Flicker's sub-step limit applies
+ * as well when both are on.
+ *
  * ADC (simavr 1.6 avr_adc.c). simavr raises ADC_IRQ_OUT_TRIGGER with the avr_adc_mux_t of ADMUX when a
  * conversion starts (ADSC written, or the next free-running conversion), and converts, when ADCL/ADCH
  * is read, the millivolts last raised on ADC_IRQ_ADC0 + channel as (mV * 1023) / Vref (it scales by
@@ -97,6 +113,9 @@
 /* Flicker: sub-steps per period of the light's ripple, and the highest frequency taken. */
 #define LDR_FLICKER_STEPS_PER_PERIOD 32.0
 #define LDR_FLICKER_MAX_HZ 10000.0
+/* Motion: sub-steps of at most height / 32 of any LDR's path and min(tau) / 8 ("Motion" above). */
+#define LDR_MOTION_STEPS_PER_HEIGHT 32.0
+#define LDR_MOTION_STEPS_PER_TAU 8.0
 
 static void ldr_say(ldr_t *p, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
@@ -164,25 +183,73 @@ static void ldr_advance_flicker(ldr_t *p, double t0_s, double dt_s)
 	}
 }
 
-/* Advance every G to the board's present: the exact first-order step, or sub-steps under flicker. */
+static void ldr_lux_at(const ldr_t *p, double x_mm, double y_mm, double heading_deg, double *lux);
+static void ldr_resum(ldr_t *p);
+static void ldr_build_table(ldr_t *p);
+
+/* The robot drives: sub-steps ("Motion" above) from t0_s on, each with the light at its midpoint pose;
+ * then the pose, the light and the targets of the present. */
+static void ldr_advance_moving(ldr_t *p, double t0_s, double dt_s, double speed_mm_s)
+{
+	const ldr_config_t *c = &p->cfg;
+	double ds_mm = c->height_mm / LDR_MOTION_STEPS_PER_HEIGHT;
+	double tau_s = fmin(c->tau_rise_ms, c->tau_decay_ms) / LDR_MS_PER_S;
+	double steps = fmax(ceil(dt_s * speed_mm_s / ds_mm), ceil(dt_s * LDR_MOTION_STEPS_PER_TAU / tau_s));
+	if (ldr_flickers(p))
+		steps = fmax(steps, ceil(dt_s * p->flicker_hz * LDR_FLICKER_STEPS_PER_PERIOD));
+	double h_s = dt_s / steps, lux[LDR_MAX_SENSORS], x, y, heading;
+	for (double i = 0; i < steps; i++) {
+		double mid = t0_s + (i + 0.5) * h_s;
+		p->motion.pose_at(p->motion.ctx, mid, &x, &y, &heading);
+		ldr_lux_at(p, x, y, heading, lux);
+		double ambient = ldr_ambient_at(p, mid);
+		for (int k = 0; k < c->sensors; k++)
+			ldr_step(p, k, conductance_at(c, lux[k] + ambient), h_s);
+	}
+	p->motion.pose_at(p->motion.ctx, t0_s + dt_s, &p->x_mm, &p->y_mm, &p->heading_deg);
+	p->table_stale = true;
+}
+
+/* Advance every G to the board's present: the exact first-order step, sub-steps under flicker, or
+ * along the motion while the robot drives. */
 static void ldr_advance(ldr_t *p)
 {
 	uint64_t now = p->avr->cycle;
 	if (now <= p->g_cycle)
 		return;
+	double t0_s = (double)p->g_cycle / (double)p->avr->frequency;
 	double dt_s = (double)(now - p->g_cycle) / (double)p->avr->frequency;
-	if (ldr_flickers(p))
-		ldr_advance_flicker(p, (double)p->g_cycle / (double)p->avr->frequency, dt_s);
+	double speed = p->motion.speed_bound ? p->motion.speed_bound(p->motion.ctx, t0_s, t0_s + dt_s,
+	                                                             p->cfg.radius_mm)
+	                                     : 0.0;
+	if (speed > 0)
+		ldr_advance_moving(p, t0_s, dt_s, speed);
+	else if (ldr_flickers(p))
+		ldr_advance_flicker(p, t0_s, dt_s);
 	else
 		for (int k = 0; k < p->cfg.sensors; k++)
 			ldr_step(p, k, p->g_target[k], dt_s);
 	p->g_cycle = now;
+	if (speed > 0)
+		ldr_resum(p); /* the light and targets of the pose reached */
 }
 
-/* The illuminance changed (lit set, pose or ambient): re-sum the LEDs and the targets. */
+/* The illuminance changed (lit set, pose or ambient): re-sum the LEDs and the targets. While the robot
+ * drives the table is stale and the light is summed directly for the present pose; once it stands
+ * still the table is rebuilt for the pose it stopped at. */
 static void ldr_resum(ldr_t *p)
 {
 	int leds = p->cfg.rows * p->cfg.cols;
+	if (p->table_stale) {
+		double now_s = (double)p->avr->cycle / (double)p->avr->frequency;
+		if (p->motion.speed_bound && p->motion.speed_bound(p->motion.ctx, now_s, now_s, p->cfg.radius_mm) > 0) {
+			ldr_lux_at(p, p->x_mm, p->y_mm, p->heading_deg, p->led_lux);
+			for (int k = 0; k < p->cfg.sensors; k++)
+				p->g_target[k] = conductance_at(&p->cfg, p->led_lux[k] + p->ambient_lux);
+			return;
+		}
+		ldr_build_table(p);
+	}
 	for (int k = 0; k < p->cfg.sensors; k++) {
 		double sum = 0.0;
 		for (int i = 0; i < leds; i++) {
@@ -198,22 +265,59 @@ static void ldr_resum(ldr_t *p)
 	}
 }
 
-/* E[k][i] for the present pose: E = I0 (h/d)^(m+1) / d^2, d in metres. */
-static void ldr_build_table(ldr_t *p)
+/* Where LDR k is for the robot at (x, y, heading). */
+static void ldr_sensor_at(const ldr_t *p, double x_mm, double y_mm, double heading_deg, int k, double *sx,
+                          double *sy)
+{
+	const ldr_config_t *c = &p->cfg;
+	double a = deg_to_rad(heading_deg + c->angle0_deg + k * LDR_FULL_TURN_DEG / c->sensors);
+	*sx = x_mm + c->radius_mm * cos(a);
+	*sy = y_mm + c->radius_mm * sin(a);
+}
+
+/* The light of LED i alone at an LDR at (sx, sy): E = I0 (h/d)^(m+1) / d^2, d in metres. */
+static double ldr_led_lux(const ldr_t *p, double sx, double sy, int i)
 {
 	const ldr_config_t *c = &p->cfg;
 	double h_m = c->height_mm / LDR_MM_PER_M;
 	double h2 = h_m * h_m;
 	double half_power = (p->beam_m + 1.0) / 2.0; /* (h/d)^(m+1) = (h^2/d^2)^((m+1)/2) */
+	double dx = (sx - (i % c->cols) * c->pitch_mm) / LDR_MM_PER_M;
+	double dy = (sy - (i / c->cols) * c->pitch_mm) / LDR_MM_PER_M;
+	double d2 = dx * dx + dy * dy + h2;
+	return c->intensity_cd * pow(h2 / d2, half_power) / d2;
+}
+
+/* E[k][i] for the present pose. */
+static void ldr_build_table(ldr_t *p)
+{
+	const ldr_config_t *c = &p->cfg;
 	for (int k = 0; k < c->sensors; k++) {
-		double a = deg_to_rad(p->heading_deg + c->angle0_deg + k * LDR_FULL_TURN_DEG / c->sensors);
-		double sx = p->x_mm + c->radius_mm * cos(a), sy = p->y_mm + c->radius_mm * sin(a);
-		for (int i = 0; i < c->rows * c->cols; i++) {
-			double dx = (sx - (i % c->cols) * c->pitch_mm) / LDR_MM_PER_M;
-			double dy = (sy - (i / c->cols) * c->pitch_mm) / LDR_MM_PER_M;
-			double d2 = dx * dx + dy * dy + h2;
-			p->table[k][i] = c->intensity_cd * pow(h2 / d2, half_power) / d2;
+		double sx, sy;
+		ldr_sensor_at(p, p->x_mm, p->y_mm, p->heading_deg, k, &sx, &sy);
+		for (int i = 0; i < c->rows * c->cols; i++)
+			p->table[k][i] = ldr_led_lux(p, sx, sy, i);
+	}
+	p->table_stale = false;
+}
+
+/* The lit LEDs' light at each LDR for the robot at (x, y, heading), summed directly (no table). */
+static void ldr_lux_at(const ldr_t *p, double x_mm, double y_mm, double heading_deg, double *lux)
+{
+	const ldr_config_t *c = &p->cfg;
+	int leds = c->rows * c->cols;
+	for (int k = 0; k < c->sensors; k++) {
+		double sx, sy, sum = 0.0;
+		ldr_sensor_at(p, x_mm, y_mm, heading_deg, k, &sx, &sy);
+		for (int i = 0; i < leds; i++) {
+			if (i % LDR_BITS_PER_BYTE == 0 && !p->lit[i / LDR_BITS_PER_BYTE]) {
+				i += LDR_BITS_PER_BYTE - 1; /* nothing lit in this byte */
+				continue;
+			}
+			if (led_is_lit(p->lit, i))
+				sum += ldr_led_lux(p, sx, sy, i);
 		}
+		lux[k] = sum;
 	}
 }
 
@@ -252,6 +356,17 @@ void ldr_set_height(ldr_t *p, double height_mm)
 	ldr_resum(p);
 }
 
+void ldr_follow(ldr_t *p, const ldr_motion_t *motion)
+{
+	ldr_advance(p);
+	p->motion = motion ? *motion : (ldr_motion_t){0};
+}
+
+void ldr_sync(ldr_t *p)
+{
+	ldr_advance(p);
+}
+
 void ldr_set_noise(ldr_t *p, double sigma_mv)
 {
 	p->noise_mv = sigma_mv;
@@ -273,6 +388,8 @@ static double ldr_gaussian(ldr_t *p)
 
 double ldr_illuminance(ldr_t *p, int k)
 {
+	if (p->motion.speed_bound)
+		ldr_advance(p); /* the pose moves on: its light now */
 	return p->led_lux[k] + ldr_ambient_at(p, (double)p->avr->cycle / (double)p->avr->frequency);
 }
 

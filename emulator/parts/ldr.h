@@ -57,6 +57,19 @@ typedef enum ldr_divider {
 	LDR_DIVIDER_TO_AVCC,    /* "ldr-to-avcc": LDR to AVCC, R_fixed to GND; more light reads higher */
 } ldr_divider_t;
 
+/* Where the pose comes from while the robot drives (the drive part, tied by the bench: src/motion.c).
+ * All NULL: the pose is what ldr_set_pose set. */
+typedef struct ldr_motion {
+	void *ctx;
+	/* The pose at t_s; the part asks at increasing times (the source may forget what lies before). */
+	void (*pose_at)(void *ctx, double t_s, double *x_mm, double *y_mm, double *heading_deg);
+	/* An upper bound of the speed (mm/s) of any point within radius_mm of the centre over [t0_s, t1_s];
+	 * exactly 0 when the robot stands still. */
+	double (*speed_bound)(void *ctx, double t0_s, double t1_s, double radius_mm);
+	/* The pose is set from outside (ldr_set_pose follows): the source goes there too. */
+	void (*set_pose)(void *ctx, double x_mm, double y_mm, double heading_deg);
+} ldr_motion_t;
+
 /* Everything the config words give (all of them are required; units in the names). */
 typedef struct ldr_config {
 	int rows, cols;          /* the LED floor; LED k = row * cols + col */
@@ -89,7 +102,9 @@ typedef struct ldr_t {
 	ldr_config_t cfg;
 	double beam_m;           /* m = -ln 2 / ln cos(half angle) */
 
-	double x_mm, y_mm, heading_deg;            /* the pose the table is for */
+	double x_mm, y_mm, heading_deg;            /* the pose now (the table's unless table_stale) */
+	ldr_motion_t motion;                       /* the pose's source while the robot drives */
+	bool table_stale;                          /* the pose moved on since the table was built */
 	double table[LDR_MAX_SENSORS][LDR_MAX_LEDS]; /* lx at LDR k from LED i alone, for the pose */
 	uint8_t lit[LDR_BITMAP_BYTES];             /* the LEDs lit now (bit i of byte i/8 = LED i) */
 	double led_lux[LDR_MAX_SENSORS];           /* illuminance from the lit LEDs now (no ambient) */
@@ -128,6 +143,12 @@ int ldr_init(avr_t *avr, ldr_t *p, const char *name, const ldr_config_t *cfg, co
 void ldr_release(ldr_t *p);
 /* Parse "key=value" words into cfg; -1 with a reason naming the key on any unknown, missing or bad key. */
 int ldr_parse_config(const char *config, ldr_config_t *cfg, char *err, size_t err_len);
+
+/* Follow a moving pose from now on (motion NULL: stop following). The light is integrated along the
+ * motion (ldr.c "Motion"); a robot standing still takes the exact static path. */
+void ldr_follow(ldr_t *p, const ldr_motion_t *motion);
+/* Integrate the light up to the board's present (before the motion changes). */
+void ldr_sync(ldr_t *p);
 
 /* The lit set changed now (bitmap: LDR_BITMAP_BYTES, bit i = LED i; bits beyond rows*cols ignored). */
 void ldr_set_lit(ldr_t *p, const uint8_t *bitmap);

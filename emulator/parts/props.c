@@ -158,3 +158,51 @@ int props_unknown(const char *key, const char *kind, const char *known, char *er
 	snprintf(err, err_len, "unknown property '%s' (%s has: %s)", key, kind, known);
 	return -1;
 }
+
+#define PROPS_MAX_CONFIG_KEYS 32
+
+int props_config_reals(const char *config, const props_real_key_t *keys, size_t n, double *out, char *err,
+                       size_t err_len)
+{
+	bool seen[PROPS_MAX_CONFIG_KEYS] = {false};
+	if (n > PROPS_MAX_CONFIG_KEYS) {
+		snprintf(err, err_len, "a config takes at most %d keys", PROPS_MAX_CONFIG_KEYS);
+		return -1;
+	}
+	for (const char *word = config ? config : ""; *word;) {
+		size_t len = strcspn(word, " \t\r\n");
+		if (len == 0) {
+			word++;
+			continue;
+		}
+		const char *eq = memchr(word, '=', len);
+		size_t key_len = eq ? (size_t)(eq - word) : len;
+		size_t i = 0;
+		while (i < n && !(strlen(keys[i].key) == key_len && strncmp(keys[i].key, word, key_len) == 0))
+			i++;
+		if (i == n) {
+			snprintf(err, err_len, "unknown config key '%.*s'", (int)key_len, word);
+			return -1;
+		}
+		if (!eq || seen[i]) {
+			snprintf(err, err_len, "%s: %s", keys[i].key, eq ? "given twice" : "needs a value");
+			return -1;
+		}
+		seen[i] = true;
+		double v;
+		bool ok = props_double(eq + 1, len - key_len - 1, &v) && (keys[i].low_open ? v > keys[i].low : v >= keys[i].low);
+		if (!ok) {
+			snprintf(err, err_len, "%s: '%.*s' is not a finite number %s %g", keys[i].key, (int)(len - key_len - 1),
+			         eq + 1, keys[i].low_open ? ">" : ">=", keys[i].low);
+			return -1;
+		}
+		out[i] = v;
+		word += len;
+	}
+	for (size_t i = 0; i < n; i++)
+		if (!seen[i]) {
+			snprintf(err, err_len, "%s: missing required key", keys[i].key);
+			return -1;
+		}
+	return 0;
+}

@@ -36,6 +36,17 @@ typedef struct props_item {
  * reason in err naming the key, the bad item and what the key allows. */
 int props_list(const props_list_spec_t *spec, const char *value, props_item_t *items, char *err, size_t err_len);
 
+/* A config of required real-valued keys: "key=value" words separated by spaces, each key of keys[0..n)
+ * exactly once, no other key, each value a finite number >= low[i] (low_open[i]: > low[i]), stored in
+ * out[i]. Returns 0, or -1 with a reason naming the key in err. */
+typedef struct props_real_key {
+	const char *key;
+	double low;
+	bool low_open;
+} props_real_key_t;
+int props_config_reals(const char *config, const props_real_key_t *keys, size_t n, double *out, char *err,
+                       size_t err_len);
+
 /* err = "unknown property '<key>' (<kind> has: <known>)". Returns -1. */
 int props_unknown(const char *key, const char *kind, const char *known, char *err, size_t err_len);
 

@@ -158,6 +158,8 @@ int lle_ldr_set_pose(lle_bench_t *bench, const char *part, double x_mm, double y
 		return LLE_ERR_ARG;
 	if (!isfinite(x_mm) || !isfinite(y_mm) || !isfinite(heading_deg))
 		return lle_fail(bench, LLE_ERR_ARG, "pose (%g mm, %g mm, %g deg) is not finite", x_mm, y_mm, heading_deg);
+	if (ldr->motion.set_pose) /* the robot drives: it is put there, and the LDRs with it */
+		ldr->motion.set_pose(ldr->motion.ctx, x_mm, y_mm, heading_deg);
 	ldr_set_pose(ldr, x_mm, y_mm, heading_deg);
 	return LLE_OK;
 }

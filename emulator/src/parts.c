@@ -16,9 +16,12 @@
 #include "ldr.h"
 #include "matrix.h"
 #include "nrf24.h"
+#include "servo.h"
+#include "drive.h"
 #include "bench_internal.h"
 
-static const lle_part_kind_t *const KINDS[] = {&hc574_kind, &hc138_kind, &matrix_kind, &nrf24_kind, &ldr_kind};
+static const lle_part_kind_t *const KINDS[] = {&hc574_kind, &hc138_kind, &matrix_kind, &nrf24_kind, &ldr_kind, &servo_kind,
+                                             &drive_kind};
 
 static const lle_part_kind_t *find_kind(const char *kind)
 {
@@ -52,7 +55,8 @@ int lle_part_add(lle_bench_t *bench, int board_index, const char *kind_name, con
 	if (!board)
 		return lle_fail(bench, LLE_ERR_ARG, "no board %d for part '%s'", board_index, name ? name : "");
 	if (!kind)
-		return lle_fail(bench, LLE_ERR_ARG, "unknown part kind '%s' (known: hc574, hc138, matrix, nrf24, ldr)",
+		return lle_fail(bench, LLE_ERR_ARG, "unknown part kind '%s' (known: hc574, hc138, matrix, nrf24, ldr, servo, "
+		                "drive)",
 		                kind_name ? kind_name : "");
 	if (!name || !*name || strlen(name) >= LLE_NAME_LEN || strchr(name, '.'))
 		return lle_fail(bench, LLE_ERR_ARG, "part name must be 1..%d characters without '.'", LLE_NAME_LEN - 1);
@@ -106,8 +110,8 @@ int lle_part_set(lle_bench_t *bench, const char *name, const char *words)
 	if (!part)
 		return lle_fail(bench, LLE_ERR_ARG, "no part '%s' to set", name ? name : "");
 	if (!part->kind->set)
-		return lle_fail(bench, LLE_ERR_ARG, "part '%s' (%s) has no settable properties (hc574, matrix and ldr "
-		                "have)", part->name, part->kind->kind);
+		return lle_fail(bench, LLE_ERR_ARG, "part '%s' (%s) has no settable properties (hc574, matrix, ldr and "
+		                "drive have)", part->name, part->kind->kind);
 	for (const char *word = words ? words : ""; *word;) {
 		size_t len = strcspn(word, " \t\r\n");
 		if (len) {
