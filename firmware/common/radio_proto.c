@@ -30,6 +30,12 @@
 #define OFF_CR_DARK    (OFF_BODY + 4u)
 #define OFF_CR_RESET   (OFF_CR_DARK + 2u * RADIO_MAX_SENSORS) /* version 2 */
 
+/* DRIVE: left, right (i16), ms (u16), in that order; DRIVE_REPLY: no body. */
+#define OFF_DR_FIELDS (OFF_BODY + 0u)
+#define DR_FIELDS 3u
+
+_Static_assert(RADIO_LEN_DRIVE == OFF_DR_FIELDS + 2u * DR_FIELDS + RADIO_CHECK_LEN, "layout");
+_Static_assert(sizeof(radio_drive_t) == 2u * DR_FIELDS, "radio_drive_t: three 16-bit fields, no padding");
 _Static_assert(RADIO_LEN_SAMPLE_REPLY == OFF_SR_RESET + 1u + RADIO_CHECK_LEN, "layout");
 _Static_assert(RADIO_LEN_CAL_REPLY == OFF_CR_RESET + 1u + RADIO_CHECK_LEN, "layout");
 _Static_assert(RADIO_LEN_SAMPLE_REPLY <= RADIO_MAX_MESSAGE && RADIO_LEN_CAL_REPLY <= RADIO_MAX_MESSAGE,
@@ -79,6 +85,8 @@ static uint8_t length_of(uint8_t type, uint8_t version)
     case RADIO_MSG_CALIBRATE: return RADIO_LEN_CALIBRATE;
     case RADIO_MSG_SAMPLE_REPLY: return (uint8_t)(RADIO_LEN_SAMPLE_REPLY - less);
     case RADIO_MSG_CAL_REPLY: return (uint8_t)(RADIO_LEN_CAL_REPLY - less);
+    case RADIO_MSG_DRIVE: return less ? 0u : RADIO_LEN_DRIVE; /* not in version 1 */
+    case RADIO_MSG_DRIVE_REPLY: return less ? 0u : RADIO_LEN_DRIVE_REPLY;
     default: return 0;
     }
 }
@@ -105,6 +113,13 @@ static uint8_t sensor_mask(uint8_t sensors)
     return sensors >= RADIO_MAX_SENSORS ? (uint8_t)BYTE_MASK : (uint8_t)((1u << sensors) - 1u);
 }
 
+/* DRIVE's three 16-bit fields (left, right, ms), as unsigned words: a signed and an unsigned type
+ * of one size may alias (C11 §6.5 p7). */
+static uint16_t *drive_words(radio_msg_t *msg)
+{
+    return (uint16_t *)&msg->u.drive;
+}
+
 static bool body_valid(const radio_msg_t *msg)
 {
     switch (msg->type) {
@@ -122,6 +137,9 @@ static bool body_valid(const radio_msg_t *msg)
         return sensors_valid(r->sensors) && !(r->cal & (uint8_t)~RADIO_CAL_KNOWN)
                && !(r->reset & (uint8_t)~RADIO_RESET_KNOWN) && levels_valid(r->dark, r->sensors);
     }
+    case RADIO_MSG_DRIVE:       /* any offset and time: the robot clamps */
+    case RADIO_MSG_DRIVE_REPLY:
+        return true;
     default:
         return false;
     }
@@ -174,6 +192,12 @@ uint8_t radio_proto_encode(const radio_link_t *link, const radio_msg_t *msg, uin
             buf[OFF_CR_RESET] = r->reset;
         break;
     }
+    case RADIO_MSG_DRIVE:
+        for (uint8_t k = 0; k < DR_FIELDS; k++)
+            put_u16(&buf[OFF_DR_FIELDS + 2u * k], drive_words((radio_msg_t *)msg)[k]);
+        break;
+    case RADIO_MSG_DRIVE_REPLY:
+        break;
     default:
         return 0;
     }
@@ -234,6 +258,12 @@ radio_result_t radio_proto_decode(const radio_link_t *link, const uint8_t *buf, 
         r->reset = v2 ? buf[OFF_CR_RESET] : 0u;
         break;
     }
+    case RADIO_MSG_DRIVE:
+        for (uint8_t k = 0; k < DR_FIELDS; k++)
+            drive_words(msg)[k] = get_u16(&buf[OFF_DR_FIELDS + 2u * k]);
+        break;
+    case RADIO_MSG_DRIVE_REPLY:
+        break;
     default:
         return RADIO_ERR_TYPE;
     }

@@ -48,6 +48,9 @@ typedef enum {
     RADIO_MSG_CALIBRATE = 0x02,      /* scanner -> robot: the floor is dark, take the dark reference */
     RADIO_MSG_SAMPLE_REPLY = 0x81,   /* robot -> scanner */
     RADIO_MSG_CAL_REPLY = 0x82,      /* robot -> scanner */
+    /* Version 2 only (docs/radio-protocol.md "DRIVE"): */
+    RADIO_MSG_DRIVE = 0x03,          /* scanner -> robot: drive the wheels for a while (ms 0: stop) */
+    RADIO_MSG_DRIVE_REPLY = 0x83,    /* robot -> scanner: taken (echoes the session and sequence) */
 } radio_msg_type_t;
 
 /* Total lengths (header + body + check) in version 2; a version 1 reply lacks the `reset` byte. */
@@ -56,6 +59,8 @@ typedef enum {
 #define RADIO_LEN_SAMPLE_REPLY   (RADIO_HEADER_LEN + 6u + 2u * RADIO_MAX_SENSORS + RADIO_CHECK_LEN) /* 30 */
 #define RADIO_LEN_CAL_REPLY      (RADIO_HEADER_LEN + 5u + 2u * RADIO_MAX_SENSORS + RADIO_CHECK_LEN) /* 29 */
 #define RADIO_LEN_V1_REPLY_LESS  1u /* version 1 replies: 29 and 28 bytes */
+#define RADIO_LEN_DRIVE          (RADIO_HEADER_LEN + 6u + RADIO_CHECK_LEN)                 /* 14 */
+#define RADIO_LEN_DRIVE_REPLY    (RADIO_HEADER_LEN + RADIO_CHECK_LEN) /* 8: no body, the header says it all */
 
 /* The robot's reset byte (replies, version 2): its MCUSR at its last start-up, ATmega328P §10.9.1
  * (bit 0 PORF power-on, 1 EXTRF external, 2 BORF brown-out, 3 WDRF watchdog). 0 in a v1 reply. */
@@ -93,6 +98,15 @@ typedef struct {
     uint8_t reset;                       /* as in radio_sample_reply_t */
 } radio_cal_reply_t;
 
+/* DRIVE's wheel speeds: pulse offsets from the servos' neutral, µs, forward positive; any value is
+ * valid on the air, the robot clamps them to its servos' full-speed offset (board file [robot.drive]). */
+typedef struct {
+    int16_t left_us;  /* the left wheel's pulse offset, forward positive */
+    int16_t right_us; /* the right wheel's */
+    uint16_t ms;      /* how long to drive; 0 = stop now */
+} radio_drive_t;
+
+
 typedef struct {
     uint8_t version; /* set by decode; encode writes it (1 or 2; 0 = RADIO_PROTO_VERSION) */
     uint8_t type;    /* radio_msg_type_t */
@@ -103,6 +117,7 @@ typedef struct {
         radio_calibrate_t calibrate;
         radio_sample_reply_t sample_reply;
         radio_cal_reply_t cal_reply;
+        radio_drive_t drive; /* DRIVE_REPLY has no body */
     } u;
 } radio_msg_t;
 

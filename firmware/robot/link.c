@@ -5,6 +5,7 @@
 #include "ldr.h"
 #include "nrf24.h"
 #include "radio_proto.h"
+#include "servo.h"
 #include "watchdog.h"
 
 #include <stdbool.h>
@@ -69,6 +70,10 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
         for (uint8_t k = 0; k < LDR_COUNT; k++)
             r->raw[k] = raw[k];
         r->reset = reset;
+    } else if (request->type == RADIO_MSG_DRIVE) {
+        radio_drive_t d = request->u.drive;
+        servo_drive(&d.left_us, &d.right_us, d.ms);
+        reply->type = RADIO_MSG_DRIVE_REPLY;
     } else { /* RADIO_MSG_CALIBRATE */
         radio_cal_reply_t *r = &reply->u.cal_reply;
         ldr_calibrate(request->u.calibrate.step);
@@ -87,7 +92,8 @@ static bool handle(const uint8_t *buf, uint8_t len, uint8_t pipe)
 {
     radio_msg_t request;
     if (pipe != NRF24_PIPE_OWN || radio_proto_decode(&pair, buf, len, &request) != RADIO_OK
-        || (request.type != RADIO_MSG_SAMPLE_REQUEST && request.type != RADIO_MSG_CALIBRATE)) {
+        || (request.type != RADIO_MSG_SAMPLE_REQUEST && request.type != RADIO_MSG_CALIBRATE
+            && request.type != RADIO_MSG_DRIVE)) {
         link_stats.rejected++;
         return true;
     }
@@ -98,6 +104,7 @@ static bool handle(const uint8_t *buf, uint8_t len, uint8_t pipe)
     have_last = true;
     last_session = request.session;
     last_seq = request.seq;
+    servo_heard(); /* the scanner is there: a driving robot keeps going (robot/servo.h) */
 
     radio_msg_t reply;
     uint8_t wire[RADIO_MAX_MESSAGE];

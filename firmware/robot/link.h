@@ -5,7 +5,7 @@
  * Per request: read it from the RX FIFO, check it (pipe = own address, length, integrity check with
  * the pair's addresses, version, type, fields), check freshness ((session, sequence) newer than the
  * last request accepted; old and replayed requests are dropped without an answer), then act (sample
- * the LDRs / take the dark reference) and answer: the radio switches to PTX, sends the reply to the
+ * the LDRs / take the dark reference / drive the servos, robot/servo.h) and answer: the radio switches to PTX, sends the reply to the
  * scanner's address (auto-ACK, up to ARC retransmits), and goes back to RX.
  */
 #ifndef LEDLOC_ROBOT_LINK_H

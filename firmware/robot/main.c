@@ -1,7 +1,8 @@
 /*
- * Robot (Arduino Nano): the radio's PRX. Pins to a safe state, the LDRs' ADC, the nRF24L01+ in RX
- * on the robot's address (link.c), then sleep in power-down until the radio's IRQ line (INT0) goes
- * low; then read the request, sample the LDRs and answer (link.c), and sleep again.
+ * Robot (Arduino Nano): the radio's PRX. Pins to a safe state, the LDRs' ADC, the servo pins low, the
+ * nRF24L01+ in RX on the robot's address (link.c), then sleep in power-down until the radio's IRQ line
+ * (INT0) goes low; then read the request, sample the LDRs or drive the wheels (servo.c) and answer
+ * (link.c), and sleep again — in idle mode while the wheels are driven (Timer1 makes their pulses).
  *
  * INT0 is level-triggered, not edge-triggered: in power-down the I/O clock is stopped, and only a
  * LOW LEVEL on INT0/INT1 (or a pin change) can wake the MCU — edge detection needs the I/O clock
@@ -38,6 +39,7 @@
 #include "ldr.h"
 #include "link.h"
 #include "nrf24.h"
+#include "servo.h"
 #include "watchdog.h"
 
 #include <avr/interrupt.h>
@@ -197,7 +199,8 @@ static void wdt_arm(uint8_t wdp)
     watchdog_set((uint8_t)(_BV(WDE) | _BV(WDIE) | wdp));
 }
 
-/* Power-down until an interrupt, unless `work` or the watchdog's flag (read with interrupts off; a
+/* Power-down (idle while the servos' pulse train runs: Timer1 needs the I/O clock, §10.1 Table 10-1)
+ * until an interrupt, unless `work` or the watchdog's flag (read with interrupts off; a
  * watchdog interrupt not yet handled must not be slept through, see main) is already true. The
  * instruction after SEI (here SLEEP) runs before any pending interrupt, so an interrupt arriving
  * after the check still wakes the sleep (§7.7). */
@@ -205,6 +208,7 @@ static void sleep_unless(volatile bool *work, bool also_irq_pin)
 {
     cli();
     if (!*work && !wdt_woke && (!also_irq_pin || gpio_read(BOARD_PIN_RADIO_IRQ))) {
+        set_sleep_mode(servo_running() ? SLEEP_MODE_IDLE : SLEEP_MODE_PWR_DOWN);
         sleep_enable();
         sei();
         sleep_cpu();
@@ -227,8 +231,8 @@ int main(void)
     EICRA = (uint8_t)((EICRA & ~INT0_SENSE_MASK) | INT0_SENSE_LOW_LEVEL);
 
     ldr_init();
+    servo_init();
 
-    set_sleep_mode(SLEEP_MODE_PWR_DOWN);
     sei();
 
     bool radio_up = false;

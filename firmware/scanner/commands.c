@@ -8,6 +8,7 @@
  *   SHOW ALL | SHOW NONE | SHOW ROW r | SHOW COL c | SHOW RECT r0 c0 r1 c1 | SHOW BITS <hex>
  *           -> OK SHOW leds=<LEDs lit>
  *   RADIO, SAMPLE [frame], CAL [settle_ms [step]]   the radio (scanner/radio_commands.h)
+ *   DRIVE left right ms, STOP                        the robot's wheels (scanner/radio_commands.h)
  *   LOC [strategy] [estimator] [TRACE]               one fix (scanner/locate.h)
  *   REFRESH -> OK REFRESH hz=<refresh rate> phases=<n> phase_us=<phase period> cycles=<CPU cycles
  *              per phase> timer=2 prescaler=<N> top=<OCR2A> refreshes=<refreshes since reset>
@@ -245,6 +246,8 @@ static const hostproto_command_t commands[] PROGMEM = {
     { "RADIO", radio_cmd_radio },
     { "SAMPLE", radio_cmd_sample },
     { "CAL", radio_cmd_cal },
+    { "DRIVE", radio_cmd_drive },
+    { "STOP", radio_cmd_stop },
     { "LOC", locate_cmd },
 };
 #define COMMAND_COUNT (sizeof commands / sizeof commands[0])

@@ -230,3 +230,17 @@ radio_outcome_t radio_calibrate(uint16_t step, radio_cal_t *out)
     }
     return outcome;
 }
+
+/* Any DRIVE_REPLY that is ours (session and sequence, exchange) answers the DRIVE. */
+static bool accept_drive(const radio_msg_t *request, const radio_msg_t *reply)
+{
+    (void)request;
+    (void)reply;
+    return true;
+}
+
+radio_outcome_t radio_drive(const radio_drive_t *drive, uint16_t *retries, uint32_t *t_us)
+{
+    radio_msg_t request = { .type = RADIO_MSG_DRIVE, .u.drive = *drive }, reply;
+    return exchange(&request, RADIO_MSG_DRIVE_REPLY, &reply, accept_drive, retries, t_us);
+}

@@ -77,6 +77,9 @@ radio_outcome_t radio_sample(uint16_t frame, radio_reply_t *reply);
  * step: the lit threshold's conductance step (Q12 of 1 / R_fixed), 0 = the robot's board default. */
 radio_outcome_t radio_calibrate(uint16_t step, radio_cal_t *cal);
 
+/* Have the robot drive (docs/radio-protocol.md "DRIVE"). */
+radio_outcome_t radio_drive(const radio_drive_t *drive, uint16_t *retries, uint32_t *t_us);
+
 uint16_t radio_session(void);
 
 typedef struct {

@@ -1,4 +1,4 @@
-/* Host commands RADIO, SAMPLE, CAL; see radio_commands.h. */
+/* Host commands RADIO, SAMPLE, CAL, DRIVE, STOP; see radio_commands.h. */
 #include "radio_commands.h"
 
 #include "board.h"
@@ -167,4 +167,50 @@ void radio_cmd_cal(hostproto_args_t *args)
     put_cost(cal.retries, cal.t_us);
     put_reset(cal.reset);
     hostproto_end();
+}
+
+/* DRIVE's pulse widths: 0 .. twice neutral, so the offset sent is within +-neutral (the robot clamps it
+ * to its servos' full-speed offset, board file [robot.drive]). */
+#define DRIVE_NEUTRAL_US ((uint16_t)BOARD_DRIVE_NEUTRAL_US)
+#define DRIVE_WIDTH_MAX_US (2UL * BOARD_DRIVE_NEUTRAL_US)
+
+/* Send the drive; reply OK <name_P> retries= t_us=. */
+static void drive_send(const radio_drive_t *drive, const char *name_P)
+{
+    uint16_t retries;
+    uint32_t t_us;
+    radio_outcome_t outcome = radio_drive(drive, &retries, &t_us);
+    if (outcome != RADIO_DONE) {
+        radio_error(outcome);
+        return;
+    }
+    hostproto_begin_ok_P(name_P);
+    put_cost(retries, t_us);
+    hostproto_end();
+}
+
+void radio_cmd_drive(hostproto_args_t *args)
+{
+    radio_drive_t drive;
+    uint16_t *word = (uint16_t *)&drive; /* left, right, ms: 16-bit fields (common/radio_proto.h) */
+    for (uint8_t i = 0; i < 3; i++) {
+        uint32_t v;
+        bool present, width = i < 2;
+        if (!optional_uint(args, width ? DRIVE_WIDTH_MAX_US : UINT16_MAX, &v, &present))
+            return;
+        if (!present) {
+            hostproto_error("ARG", "missing-argument");
+            return;
+        }
+        word[i] = (uint16_t)(width ? v - DRIVE_NEUTRAL_US : v);
+    }
+    if (hostproto_args_end(args))
+        drive_send(&drive, PSTR("DRIVE"));
+}
+
+void radio_cmd_stop(hostproto_args_t *args)
+{
+    static const radio_drive_t stop; /* neutral, 0 ms */
+    if (hostproto_args_end(args))
+        drive_send(&stop, PSTR("STOP"));
 }

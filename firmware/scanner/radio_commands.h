@@ -22,6 +22,18 @@
  *        (1..65535), 0 or absent = the robot's board default (docs/radio-protocol.md). Once a CAL
  *        has succeeded, LOC re-calibrates a robot that has reset since, with this step
  *        (scanner/recalibrate.h).
+ *   DRIVE left right ms
+ *     -> OK DRIVE retries=<n> t_us=<n>
+ *        The robot drives its wheels for ms (0..65535; rounded up to whole servo frames), each at the
+ *        speed of a pulse of left / right us on a servo mounted to roll forward for wider pulses:
+ *        BOARD_DRIVE_NEUTRAL_US stops, neutral +- BOARD_DRIVE_FULL_SPEED_OFFSET_US is full speed forward /
+ *        backward (the robot mirrors its right servo itself). Widths 0 .. 2 x neutral are taken; the
+ *        robot clamps them to the full-speed range. It
+ *        stops earlier when it has heard nothing from the scanner for BOARD_DRIVE_SILENCE_TIMEOUT_MS
+ *        (any radio exchange counts): to drive longer, keep talking to it (robot/servo.h).
+ *   STOP
+ *     -> OK STOP retries=<n> t_us=<n>
+ *        DRIVE neutral neutral 0: the robot stops at its next servo frame.
  *   Errors: ERR RADIO dead (the chip does not answer), ERR RADIO no-reply (no valid reply after
  *   BOARD_RADIO_REQUEST_ATTEMPTS attempts of BOARD_RADIO_REPLY_TIMEOUT_MS), ERR ARG ... (arguments).
  *
@@ -47,6 +59,8 @@
 void radio_cmd_radio(hostproto_args_t *args);
 void radio_cmd_sample(hostproto_args_t *args);
 void radio_cmd_cal(hostproto_args_t *args);
+void radio_cmd_drive(hostproto_args_t *args);
+void radio_cmd_stop(hostproto_args_t *args);
 
 /* SHOW calls this for every frame it puts on display: the next SAMPLE's default frame number. */
 uint16_t radio_cmd_frame_shown(void);

@@ -1,0 +1,36 @@
+/*
+ * The robot's two wheel servos (board file [robot.drive]: FS90R class on servo_left / servo_right).
+ *
+ * Timer1 (16-bit, clk/8: 0.5 µs per tick) times a frame of BOARD_DRIVE_FRAME_US: at its start the left
+ * servo's pulse, then the right one's, one after the other (as the Arduino Servo library sends its
+ * channels), each neutral + offset wide; the right servo is mirrored (its shaft points the other way,
+ * so "forward" is a pulse below neutral). The compare-match interrupt makes every edge, so a pulse's
+ * two edges share the same interrupt latency and its width is exact to the jitter (a few cycles).
+ *
+ * The pulse train stops — both pins low, the timer off, the servos unpowered — at the first frame
+ * start at which either
+ *   - the drive's time is up (DRIVE's ms, rounded up to whole frames), or
+ *   - nothing has been heard from the scanner for BOARD_DRIVE_SILENCE_TIMEOUT_MS: the robot stops
+ *     within (timeout - one frame, timeout] after the last message it accepted (servo_heard).
+ * While it runs the MCU may sleep in idle mode only (Timer1 needs the I/O clock; servo_running).
+ */
+#ifndef LEDLOC_ROBOT_SERVO_H
+#define LEDLOC_ROBOT_SERVO_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+/* Both servo pins driven low (no pulses: the servos are unpowered). */
+void servo_init(void);
+
+/* Drive for ms (0: stop at the next frame start) with these pulse offsets from neutral, µs, forward
+ * positive; each is clamped to the servos' full-speed offset, in place. Counts as hearing the scanner. */
+void servo_drive(int16_t *left_us, int16_t *right_us, uint16_t ms);
+
+/* The scanner was heard (any accepted request): the silence timer starts again. */
+void servo_heard(void);
+
+/* Is the pulse train running? */
+bool servo_running(void);
+
+#endif
