@@ -179,3 +179,29 @@ def tied_decoder(new_decoder: Callable[..., AbstractContextManager[Decoder]]) ->
     """A 74HC138 wired as on rev-a: E1 and E2 tied to GND."""
     with new_decoder("e1=0 e2=0") as part:
         yield part
+
+
+class Wheels:
+    """The two servo parts' signal inputs, driven from Python as a firmware would drive the pins: each
+    frame both pulses rise together at its start and fall after their widths (the bench runs in between,
+    so the edges land on the host board's cycles, 62.5 ns apart)."""
+
+    PARTS = ("servo_left", "servo_right")
+
+    def __init__(self, bench: Bench):
+        self.bench = bench
+        self.falls: list[tuple[float, int, float]] = []  # (time s, wheel 0/1, width us) of every falling edge
+
+    def frames(self, left_us: float, right_us: float, count: int, frame_s: float = 0.02) -> None:
+        """count frames of pulses left_us / right_us (0: no pulse on that wheel), frame_s apart."""
+        for _ in range(count):
+            widths = sorted((w * 1e-6, wheel) for wheel, w in enumerate((left_us, right_us)) if w > 0)
+            for _, wheel in widths:
+                self.bench.irq_raise(f"{self.PARTS[wheel]}.PWM", 1)
+            elapsed = 0.0
+            for width, wheel in widths:
+                self.bench.run_for(width - elapsed)
+                elapsed = width
+                self.bench.irq_raise(f"{self.PARTS[wheel]}.PWM", 0)
+                self.falls.append((self.bench.now, wheel, width * 1e6))
+            self.bench.run_for(frame_s - elapsed)

@@ -12,6 +12,7 @@ from pathlib import Path
 from ledloc.board.description import Board
 from ledloc.build import build_emulator, build_firmware
 from ledloc.emu.bench import Bench
+from ledloc.emu.drive import Drive
 from ledloc.emu.light import Light
 from ledloc.emu.serial import EmulatedSerial
 from ledloc.emu.wiring import wire_display, wire_radios
@@ -31,6 +32,7 @@ def make_bench(board: Board, images: dict[str, Path] | None = None, seed: int = 
         wire_display(bench, board)
         wire_radios(bench, board)
         Light.attach(bench, board)  # the robot's LDRs under the scanner's matrix
+        Drive.attach(bench, board)  # its wheels on the servo pins; the LDRs follow the pose it drives
         if boot:
             bench.run_for(BOOT_TIME_S)
     except BaseException:
