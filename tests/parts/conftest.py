@@ -182,26 +182,35 @@ def tied_decoder(new_decoder: Callable[..., AbstractContextManager[Decoder]]) ->
 
 
 class Wheels:
-    """The two servo parts' signal inputs, driven from Python as a firmware would drive the pins: each
-    frame both pulses rise together at its start and fall after their widths (the bench runs in between,
-    so the edges land on the host board's cycles, 62.5 ns apart)."""
+    """The two servo parts' signal inputs (bench.drive attached), driven from Python as a firmware would
+    drive the pins: one pulse per wheel and frame, both ending together at the frame's widest pulse (so both wheels' targets change
+    at one instant); the bench runs in between, so the edges land on the host board's cycles."""
 
     PARTS = ("servo_left", "servo_right")
 
-    def __init__(self, bench: Bench):
+    def __init__(self, bench: Bench, board: str = HOST):
         self.bench = bench
-        self.falls: list[tuple[float, int, float]] = []  # (time s, wheel 0/1, width us) of every falling edge
+        self.board = board
+        # (time s, wheel 0/1, width us) of every falling edge; the width as the servo part timed it (the
+        # edges land on the host's cycles: tests/parts/test_servo.py checks it within one cycle).
+        self.falls: list[tuple[float, int, float]] = []
+
+    def now(self) -> float:
+        """The parts' board's present, s: its cycle count, the parts' own clock."""
+        return self.bench.cycles(self.board) / self.bench.frequency(self.board)
 
     def frames(self, left_us: float, right_us: float, count: int, frame_s: float = 0.02) -> None:
         """count frames of pulses left_us / right_us (0: no pulse on that wheel), frame_s apart."""
+        widths = {wheel: w * 1e-6 for wheel, w in enumerate((left_us, right_us)) if w > 0}
+        longest = max(widths.values(), default=0.0)
         for _ in range(count):
-            widths = sorted((w * 1e-6, wheel) for wheel, w in enumerate((left_us, right_us)) if w > 0)
-            for _, wheel in widths:
-                self.bench.irq_raise(f"{self.PARTS[wheel]}.PWM", 1)
             elapsed = 0.0
-            for width, wheel in widths:
-                self.bench.run_for(width - elapsed)
-                elapsed = width
+            for wheel, width in sorted(widths.items(), key=lambda item: -item[1]):
+                self.bench.run_for(longest - width - elapsed)
+                elapsed = longest - width
+                self.bench.irq_raise(f"{self.PARTS[wheel]}.PWM", 1)
+            self.bench.run_for(longest - elapsed)
+            for wheel in widths:
                 self.bench.irq_raise(f"{self.PARTS[wheel]}.PWM", 0)
-                self.falls.append((self.bench.now, wheel, width * 1e6))
-            self.bench.run_for(frame_s - elapsed)
+                self.falls.append((self.now(), wheel, self.bench.drive.last_pulse_us(wheel)))
+            self.bench.run_for(frame_s - longest)

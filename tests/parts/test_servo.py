@@ -70,11 +70,12 @@ def test_pulse_width_sets_the_datasheet_speed(wheels: Wheels, board: Board, offs
     # A width lands on the host's cycles: one cycle off at the full-speed point.
     expected = fraction * w_max(board)
     assert wheels.bench.drive.shaft_target(LEFT) == pytest.approx(expected, abs=width_tolerance(board))
-    assert wheels.bench.drive.last_pulse_us(LEFT) == pytest.approx(board.drive.neutral_us + offset_us, abs=0.1)
+    measured = wheels.bench.drive.last_pulse_us(LEFT)
+    assert measured == pytest.approx(board.drive.neutral_us + offset_us, abs=0.1)
 
 
 def test_speed_is_linear_between_the_dead_band_and_full_speed(wheels: Wheels, board: Board) -> None:
-    """The board file's stated curve: from 0 at the dead band's edge to full speed at the full-speed offset."""
+    """The board file's stated curve: 0 at the dead band's edge, full speed at the full-speed offset."""
     d = board.drive
     for offset in (100, 250, 400, -300):
         wheels.frames(d.neutral_us + offset, 0, 1)
@@ -92,7 +93,7 @@ def test_response_is_first_order_with_the_board_time_constant(wheels: Wheels, bo
     for _ in range(6):
         wheels.frames(full, 0, 1)
         t0 = wheels.falls[0][0]
-        expected = w_max(board) * (1 - math.exp(-(bench.now - t0) / tau))
+        expected = w_max(board) * (1 - math.exp(-(wheels.now() - t0) / tau))
         assert bench.drive.shaft_speed(LEFT) == pytest.approx(expected, rel=RESPONSE_TOLERANCE)
 
 
@@ -101,14 +102,14 @@ def test_no_pulses_unpower_the_motor_after_the_longest_frame(wheels: Wheels, boa
     wheels.frames(d.neutral_us + d.full_speed_offset_us, 0, 5)
     last_rise = wheels.falls[-1][0] - (d.neutral_us + d.full_speed_offset_us) * 1e-6
     bench = wheels.bench
-    bench.run_for(last_rise + d.frame_max_us * 1e-6 - bench.now - 1e-4)
+    bench.run_for(last_rise + d.frame_max_us * 1e-6 - wheels.now() - 1e-4)
     assert bench.drive.shaft_target(LEFT) > 0, "still powered just before frame_max"
     bench.run_for(2e-4)
     assert bench.drive.shaft_target(LEFT) == 0, "no pulse within frame_max: the motor is off"
-    speed, t1 = bench.drive.shaft_speed(LEFT), bench.now
+    speed, t1 = bench.drive.shaft_speed(LEFT), wheels.now()
     bench.run_for(d.tau_ms / 1000)
-    expected = speed * math.exp(-(bench.now - t1) / (d.tau_ms / 1000))
-    assert bench.drive.shaft_speed(LEFT) == pytest.approx(expected, rel=RESPONSE_TOLERANCE), "coasts down with tau"
+    expected = speed * math.exp(-(wheels.now() - t1) / (d.tau_ms / 1000))
+    assert bench.drive.shaft_speed(LEFT) == pytest.approx(expected, rel=RESPONSE_TOLERANCE), "coasts with tau"
 
 
 def test_a_pulse_outside_the_range_is_logged(wheels: Wheels, board: Board) -> None:

@@ -20,7 +20,8 @@ from typing import TYPE_CHECKING
 from . import capi as emu
 
 if TYPE_CHECKING:
-    from ledloc.board.description import Board, Drive as DriveSpec
+    from ledloc.board.description import Board
+    from ledloc.board.description import Drive as DriveSpec
     from ledloc.emu.bench import Bench
 
 DRIVE_PART = "drive"
@@ -101,8 +102,9 @@ class Drive:
     def set_pose(self, x_pitch: float, y_pitch: float, heading_deg: float) -> None:
         """Put the robot there now (the LDRs follow; the wheels keep turning)."""
         pitch = self.pitch_mm
-        self._bench._check(emu.library().lle_drive_set_pose(self._bench._h, DRIVE_PART.encode(), x_pitch * pitch,
-                                                            y_pitch * pitch, heading_deg))
+        rc = emu.library().lle_drive_set_pose(self._bench._h, DRIVE_PART.encode(), x_pitch * pitch,
+                                              y_pitch * pitch, heading_deg)
+        self._bench._check(rc)
 
     def wheel_speed(self, wheel: int) -> float:
         """Wheel 0 (left) or 1 (right): ground speed now, m/s, forward positive."""
