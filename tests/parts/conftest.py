@@ -183,8 +183,9 @@ def tied_decoder(new_decoder: Callable[..., AbstractContextManager[Decoder]]) ->
 
 class Wheels:
     """The two servo parts' signal inputs (bench.drive attached), driven from Python as a firmware would
-    drive the pins: one pulse per wheel and frame, both ending together at the frame's widest pulse (so both wheels' targets change
-    at one instant); the bench runs in between, so the edges land on the host board's cycles."""
+    drive the pins: one pulse per wheel and frame, both ending together at the frame's widest pulse (so
+    both wheels' targets change at one instant); the bench runs in between, so the edges land on the host
+    board's cycles."""
 
     PARTS = ("servo_left", "servo_right")
 
