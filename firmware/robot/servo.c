@@ -37,6 +37,7 @@ static volatile bool running;
 static volatile uint16_t left_ticks, right_ticks; /* the pulse widths, read at each pulse's start */
 static volatile uint16_t frames_left;             /* pulses still to send (the drive's time) */
 static volatile uint8_t silence_left;             /* frame starts left before the silence stop */
+static volatile bool next_frame;                  /* the next frame start sends pulses */
 static uint16_t frame_start;
 
 static void servo_stop(void)
@@ -48,32 +49,30 @@ static void servo_stop(void)
     running = false;
 }
 
+/* Every edge comes first in its branch, so each pulse's two edges share the interrupt's latency; what
+ * the next frame does is decided after the edge (next_frame). */
 ISR(TIMER1_COMPA_vect)
 {
-    switch (phase) {
-    case PHASE_FRAME:
-        if (frames_left == 0 || silence_left == 0) {
-            servo_stop();
-            return;
-        }
-        frames_left--;
-        silence_left--;
-        frame_start = OCR1A;
-        gpio_high(BOARD_PIN_SERVO_LEFT);
-        OCR1A = (uint16_t)(OCR1A + left_ticks);
-        phase = PHASE_LEFT;
-        break;
-    case PHASE_LEFT:
+    servo_phase_t p = phase;
+    if (p == PHASE_LEFT) {
         gpio_low(BOARD_PIN_SERVO_LEFT);
         gpio_high(BOARD_PIN_SERVO_RIGHT);
         OCR1A = (uint16_t)(OCR1A + right_ticks);
         phase = PHASE_RIGHT;
-        break;
-    default: /* PHASE_RIGHT */
+    } else if (p == PHASE_RIGHT) {
         gpio_low(BOARD_PIN_SERVO_RIGHT);
         OCR1A = (uint16_t)(frame_start + SERVO_FRAME_TICKS);
         phase = PHASE_FRAME;
-        break;
+    } else if (next_frame) {
+        gpio_high(BOARD_PIN_SERVO_LEFT);
+        frame_start = OCR1A;
+        OCR1A = (uint16_t)(frame_start + left_ticks);
+        phase = PHASE_LEFT;
+        frames_left--;
+        silence_left--;
+        next_frame = frames_left != 0 && silence_left != 0;
+    } else {
+        servo_stop();
     }
 }
 
@@ -90,7 +89,10 @@ static int16_t clamp_offset(int16_t us)
 
 void servo_heard(void)
 {
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { silence_left = (uint8_t)(SERVO_SILENCE_FRAMES - 1u); }
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        silence_left = (uint8_t)(SERVO_SILENCE_FRAMES - 1u);
+        next_frame = frames_left != 0;
+    }
 }
 
 void servo_drive(int16_t *left_us, int16_t *right_us, uint16_t ms)
@@ -104,6 +106,7 @@ void servo_drive(int16_t *left_us, int16_t *right_us, uint16_t ms)
         right_ticks = (uint16_t)(SERVO_NEUTRAL_TICKS - *right_us * (int16_t)SERVO_TICKS_PER_US); /* mirrored */
         frames_left = frames;
         silence_left = (uint8_t)(SERVO_SILENCE_FRAMES - 1u);
+        next_frame = frames != 0;
         if (!running && frames) {
             TCCR1B = 0;
             TCCR1A = 0; /* Table 16-4 mode 0, with WGM13:12 = 0 in TCCR1B */
