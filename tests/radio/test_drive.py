@@ -38,7 +38,8 @@ class Pins:
     watches: list[int] = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        self.watches = [self.bench.watch_pin(ROBOT, self.board.robot.pins[p]) for p in ("servo_left", "servo_right")]
+        pins = self.board.robot.pins
+        self.watches = [self.bench.watch_pin(ROBOT, pins[p]) for p in ("servo_left", "servo_right")]
 
     def pulses(self, wheel: int) -> list[tuple[float, float]]:
         """(rise s, width us) of every whole pulse on the wheel's pin so far."""
@@ -91,7 +92,8 @@ def test_drive_sends_the_pulses_asked_for(scanner: ScannerClient, bench: Bench, 
     assert bench.part_violations("servo_left") == bench.part_violations("servo_right") == 0
 
 
-def test_drive_moves_the_robot_by_the_reference_arc(scanner: ScannerClient, bench: Bench, board: Board) -> None:
+def test_drive_moves_the_robot_by_the_reference_arc(scanner: ScannerClient, bench: Bench,
+                                                    board: Board) -> None:
     d = board.drive
     bench.light.pose = START
     pins = Pins(bench, board)
@@ -125,7 +127,8 @@ def test_stop_ends_the_pulses_at_the_next_frame(scanner: ScannerClient, bench: B
     assert bench.drive.shaft_target(0) == 0 and bench.drive.shaft_target(1) == 0
 
 
-def test_silence_stops_the_robot_within_the_timeout(scanner: ScannerClient, bench: Bench, board: Board) -> None:
+def test_silence_stops_the_robot_within_the_timeout(scanner: ScannerClient, bench: Bench,
+                                                    board: Board) -> None:
     """A DRIVE of 10 s and then nothing from the scanner: the pulses end within (timeout - one frame,
     timeout] of the DRIVE, and the wheels come to rest."""
     d = board.drive
