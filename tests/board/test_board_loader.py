@@ -383,6 +383,17 @@ MALFORMED = [
         id="sensor-ring",
     ),
     pytest.param(set_key("board", "revision", '"rev a"'), "board.revision", "must be letters", id="revision"),
+    pytest.param(set_key("robot.drive", "tau_ms", "0.0"), "robot.drive.tau_ms", "must be > 0", id="servo-tau"),
+    pytest.param(set_key("robot.drive", "dead_band_us", "600"), "robot.drive.dead_band_us",
+                 "must be below full_speed_offset_us", id="dead-band"),
+    pytest.param(set_key("robot.drive", "full_speed_offset_us", "900"), "robot.drive.full_speed_offset_us",
+                 "outside the pulse range", id="full-speed"),
+    pytest.param(set_key("robot.drive", "frame_us", "12000"), "robot.drive.frame_us",
+                 "outside frame_min_us..frame_max_us", id="servo-frame"),
+    pytest.param(set_key("robot.drive", "wheel_base_mm", "120.0"), "robot.drive.wheel_base_mm",
+                 "wider than the robot", id="wheel-base"),
+    pytest.param(set_key("robot.drive", "silence_timeout_ms", "30"), "robot.drive.silence_timeout_ms",
+                 "shorter than two servo frames", id="silence"),
 ]
 
 
@@ -412,8 +423,9 @@ def test_rev_a_scalars_match_the_file() -> None:
         "timing": board.timing,
     }
     sections["robot.ldr"] = board.ldr
+    sections["robot.drive"] = board.drive
     for name, section in sections.items():
-        table = RAW[name] if name != "robot.ldr" else RAW["robot"]["ldr"]
+        table = RAW["robot"][name.split(".")[1]] if name.startswith("robot.") else RAW[name]
         for key, value in table.items():
             if isinstance(value, dict) or key == "latch":
                 continue
