@@ -239,8 +239,8 @@ static bool accept_drive(const radio_msg_t *request, const radio_msg_t *reply)
     return true;
 }
 
-radio_outcome_t radio_drive(const radio_drive_t *drive, uint16_t *retries, uint32_t *t_us)
+radio_outcome_t radio_drive(int16_t left_us, int16_t right_us, uint16_t ms, uint16_t *retries, uint32_t *t_us)
 {
-    radio_msg_t request = { .type = RADIO_MSG_DRIVE, .u.drive = *drive }, reply;
+    radio_msg_t request = { .type = RADIO_MSG_DRIVE, .u.drive = { left_us, right_us, ms } }, reply;
     return exchange(&request, RADIO_MSG_DRIVE_REPLY, &reply, accept_drive, retries, t_us);
 }

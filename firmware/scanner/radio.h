@@ -77,8 +77,8 @@ radio_outcome_t radio_sample(uint16_t frame, radio_reply_t *reply);
  * step: the lit threshold's conductance step (Q12 of 1 / R_fixed), 0 = the robot's board default. */
 radio_outcome_t radio_calibrate(uint16_t step, radio_cal_t *cal);
 
-/* Have the robot drive (docs/radio-protocol.md "DRIVE"). */
-radio_outcome_t radio_drive(const radio_drive_t *drive, uint16_t *retries, uint32_t *t_us);
+/* Have the robot drive for ms with these pulse offsets (docs/radio-protocol.md "DRIVE"). */
+radio_outcome_t radio_drive(int16_t left_us, int16_t right_us, uint16_t ms, uint16_t *retries, uint32_t *t_us);
 
 uint16_t radio_session(void);
 

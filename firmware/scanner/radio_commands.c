@@ -175,11 +175,11 @@ void radio_cmd_cal(hostproto_args_t *args)
 #define DRIVE_WIDTH_MAX_US (2UL * BOARD_DRIVE_NEUTRAL_US)
 
 /* Send the drive; reply OK <name_P> retries= t_us=. */
-static void drive_send(const radio_drive_t *drive, const char *name_P)
+static void drive_send(int16_t left_us, int16_t right_us, uint16_t ms, const char *name_P)
 {
     uint16_t retries;
     uint32_t t_us;
-    radio_outcome_t outcome = radio_drive(drive, &retries, &t_us);
+    radio_outcome_t outcome = radio_drive(left_us, right_us, ms, &retries, &t_us);
     if (outcome != RADIO_DONE) {
         radio_error(outcome);
         return;
@@ -191,26 +191,23 @@ static void drive_send(const radio_drive_t *drive, const char *name_P)
 
 void radio_cmd_drive(hostproto_args_t *args)
 {
-    radio_drive_t drive;
-    uint16_t *word = (uint16_t *)&drive; /* left, right, ms: 16-bit fields (common/radio_proto.h) */
+    uint32_t v[3]; /* left, right, ms */
     for (uint8_t i = 0; i < 3; i++) {
-        uint32_t v;
-        bool present, width = i < 2;
-        if (!optional_uint(args, width ? DRIVE_WIDTH_MAX_US : UINT16_MAX, &v, &present))
+        bool present;
+        if (!optional_uint(args, i < 2 ? DRIVE_WIDTH_MAX_US : UINT16_MAX, &v[i], &present))
             return;
         if (!present) {
             hostproto_error("ARG", "missing-argument");
             return;
         }
-        word[i] = (uint16_t)(width ? v - DRIVE_NEUTRAL_US : v);
     }
     if (hostproto_args_end(args))
-        drive_send(&drive, PSTR("DRIVE"));
+        drive_send((int16_t)(v[0] - DRIVE_NEUTRAL_US), (int16_t)(v[1] - DRIVE_NEUTRAL_US), (uint16_t)v[2],
+                   PSTR("DRIVE"));
 }
 
 void radio_cmd_stop(hostproto_args_t *args)
 {
-    static const radio_drive_t stop; /* neutral, 0 ms */
     if (hostproto_args_end(args))
-        drive_send(&stop, PSTR("STOP"));
+        drive_send(0, 0, 0, PSTR("STOP")); /* neutral, 0 ms */
 }
