@@ -1,4 +1,4 @@
-/* Host commands RADIO, SAMPLE, CAL; see radio_commands.h. */
+/* Host commands RADIO, SAMPLE, CAL, DRIVE, STOP; see radio_commands.h. */
 #include "radio_commands.h"
 
 #include "board.h"
@@ -167,4 +167,47 @@ void radio_cmd_cal(hostproto_args_t *args)
     put_cost(cal.retries, cal.t_us);
     put_reset(cal.reset);
     hostproto_end();
+}
+
+/* DRIVE's pulse widths: 0 .. twice neutral, so the offset sent is within +-neutral (the robot clamps it
+ * to its servos' full-speed offset, board file [robot.drive]). */
+#define DRIVE_NEUTRAL_US ((uint16_t)BOARD_DRIVE_NEUTRAL_US)
+#define DRIVE_WIDTH_MAX_US (2UL * BOARD_DRIVE_NEUTRAL_US)
+
+/* Send the drive; reply OK <name_P> retries= t_us=. */
+static void drive_send(int16_t left_us, int16_t right_us, uint16_t ms, const char *name_P)
+{
+    uint16_t retries;
+    uint32_t t_us;
+    radio_outcome_t outcome = radio_drive(left_us, right_us, ms, &retries, &t_us);
+    if (outcome != RADIO_DONE) {
+        radio_error(outcome);
+        return;
+    }
+    hostproto_begin_ok_P(name_P);
+    put_cost(retries, t_us);
+    hostproto_end();
+}
+
+void radio_cmd_drive(hostproto_args_t *args)
+{
+    uint32_t v[3]; /* left, right, ms */
+    for (uint8_t i = 0; i < 3; i++) {
+        bool present;
+        if (!optional_uint(args, i < 2 ? DRIVE_WIDTH_MAX_US : UINT16_MAX, &v[i], &present))
+            return;
+        if (!present) {
+            hostproto_error("ARG", "missing-argument");
+            return;
+        }
+    }
+    if (hostproto_args_end(args))
+        drive_send((int16_t)(v[0] - DRIVE_NEUTRAL_US), (int16_t)(v[1] - DRIVE_NEUTRAL_US), (uint16_t)v[2],
+                   PSTR("DRIVE"));
+}
+
+void radio_cmd_stop(hostproto_args_t *args)
+{
+    if (hostproto_args_end(args))
+        drive_send(0, 0, 0, PSTR("STOP")); /* neutral, 0 ms */
 }

@@ -12,6 +12,7 @@ from pathlib import Path
 from ledloc.board.description import Board
 from ledloc.build import build_emulator, build_firmware
 from ledloc.emu.bench import Bench, BenchError
+from ledloc.emu.drive import Drive
 from ledloc.emu.light import Light
 from ledloc.emu.serial import EmulatedSerial
 from ledloc.emu.wiring import wire_display, wire_radios
@@ -53,6 +54,7 @@ def make_bench(board: Board, images: dict[str, Path] | None = None, seed: int = 
         wire_radios(bench, board)
         if "robot" in bench.boards:  # the robot's LDRs, under the scanner's matrix if there is one
             Light.attach(bench, board, linked="scanner" in bench.boards)
+            Drive.attach(bench, board)  # its wheels on the servo pins; the LDRs follow the pose it drives
         if before_boot is not None:
             before_boot(bench)
         if boot:
