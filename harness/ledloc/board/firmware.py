@@ -6,15 +6,22 @@ each is read from the C file that defines it — a ``#define`` of an integer exp
 member, or a table of PROGMEM names indexed by an enum — so a change on the C side is what the Python
 side sees, and a constant that moved or changed form is an error naming the file and the name.
 
-Only what C states plainly is read: integer literals (``2u``, ``0x20``), other object-like macros of
-the same file, ``+ - * / % << >> ( )`` and casts to an integer type; anything else is refused.
+`define` reads only what C states plainly: integer literals (``2u``, ``0x20``), other object-like
+macros of the same file, ``+ - * / % << >> ( )`` and casts to an integer type; anything else is
+refused. `evaluated` hands a header's macros to the host C compiler for what only C can work out
+(the worst-case frame counts, whose ``ceil(log2 n)`` is a chain of conditionals), with the board's
+values for the macros the header takes from elsewhere.
 """
 
 from __future__ import annotations
 
 import ast
 import functools
+import os
 import re
+import subprocess
+import tempfile
+from pathlib import Path
 
 from ledloc.paths import REPO_ROOT
 
@@ -143,3 +150,34 @@ def name_table(relative: str, table: str, enum_file: str) -> tuple[str, ...]:
     if sorted(named) != list(range(len(named))):
         raise FirmwareFactError(f"{relative}: {table} leaves gaps in {enum_file}'s enum")
     return tuple(named[i] for i in range(len(named)))
+
+
+_MACRO = re.compile(r"^[ \t]*#[ \t]*define[ \t]+\w+.*$", re.M)
+
+
+@functools.cache
+def evaluated(relative: str, names: tuple[str, ...], given: tuple[tuple[str, int], ...]) -> dict[str, int]:
+    """The integer values of macros of a firmware header, worked out by the host C compiler from the
+    header's own #define lines, `given` (name, value) standing for the macros it takes from elsewhere
+    (e.g. FRAME_ROWS from the board). A macro the header does not define, or one that does not come
+    out an integer constant, is an error naming it."""
+    text = re.sub(r"\\\n", " ", source(relative))
+    defines = "\n".join(line for line in _MACRO.findall(text) if not re.search(r"_H\s*$", line))
+    lines = [f"#define {name} ({value})" for name, value in given] + [defines, "#include <stdio.h>",
+             "int main(void) {"]
+    lines += [f'    printf("%s %lld\\n", "{n}", (long long)({n}));' for n in names] + ["    return 0;", "}"]
+    compiler = os.environ.get("CC", "cc")
+    with tempfile.TemporaryDirectory(prefix="ledloc-facts-") as tmp:
+        c_file, exe = Path(tmp) / "facts.c", Path(tmp) / "facts"
+        c_file.write_text("\n".join(lines) + "\n")
+        try:
+            built = subprocess.run([compiler, "-w", "-o", str(exe), str(c_file)], capture_output=True,
+                                   text=True, timeout=60)
+        except OSError as exc:
+            raise FirmwareFactError(f"{relative}: cannot run the host C compiler {compiler!r} "
+                                    f"({exc})") from None
+        if built.returncode != 0:
+            raise FirmwareFactError(f"{relative}: {', '.join(names)} do not evaluate with "
+                                    f"{dict(given)}: {built.stderr.strip().splitlines()[:3]}")
+        out = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60, check=True).stdout
+    return {name: int(value) for name, value in (line.split() for line in out.splitlines())}

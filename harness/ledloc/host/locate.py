@@ -7,7 +7,6 @@ localized or not (``status`` says which; a failed fix has no position).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from ledloc.board import firmware
@@ -44,15 +43,17 @@ def default_estimator(strategy: str) -> str:
     return PAPER_ESTIMATOR if strategy == "paper" else DEFAULT_ESTIMATOR
 
 
+# Each strategy's worst-case frames: search.h's own formulas (also the device's hard caps).
+_WORST_CASE = {"paper": "SEARCH_PAPER_MAX_FRAMES", "gray": "SEARCH_GRAY_FRAMES",
+               "raster": "SEARCH_RASTER_FRAMES"}
+
+
 def worst_case_frames(strategy: str, rows: int, cols: int) -> int:
-    """The strategy's most frames for a grid (firmware/scanner/search.h)."""
-    if strategy == "paper":  # a full halving tree over every column, then over every column's rows
-        return 2 * (cols - 1) + cols * 2 * (rows - 1)
-    if strategy == "gray":
-        return 2 * math.ceil(math.log2(cols)) + 2 * math.ceil(math.log2(rows))
-    if strategy == "raster":
-        return rows * cols
-    raise ValueError(f"unknown strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
+    """The strategy's most frames for a grid, as firmware/scanner/search.h computes them."""
+    if strategy not in STRATEGIES or set(_WORST_CASE) != set(STRATEGIES):
+        raise ValueError(f"unknown strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
+    grid = (("FRAME_ROWS", rows), ("FRAME_COLS", cols), ("FRAME_LEDS", rows * cols))
+    return firmware.evaluated(_SEARCH_H, tuple(_WORST_CASE.values()), grid)[_WORST_CASE[strategy]]
 
 
 # A LOC re-calibrates a robot that has reset at most this often before it gives up with ERR ROBOT resets.
