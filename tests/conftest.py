@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from ledloc.board import firmware
 from ledloc.board.description import Board, load_board
 from ledloc.emu.bench import Bench
 from ledloc.host.client import ScannerClient
@@ -46,7 +47,8 @@ def radio_timeout_s(board: Board, settle_s: float = 0.0) -> float:
     return settle_s + r.request_attempts * r.reply_timeout_ms / 1000 + RADIO_SLACK_S
 
 
-CAL_SETTLE_S = 0.3  # CAL's default dark settling (scanner/radio_commands.h)
+# CAL's default dark settling, as the firmware has it
+CAL_SETTLE_S = firmware.define("firmware/scanner/radio_commands.h", "RADIO_CAL_SETTLE_MS") / 1000
 
 
 def calibrate(client: ScannerClient, board: Board) -> None:
