@@ -5,14 +5,20 @@
                                                   the main job: fix the robot's pose, report it
   ledloc trace    [--board REV] [--pose X,Y,HEADING] [--strategy S] [--estimator E] [--vcd FILE]
                   [--radio-log FILE]            one fix recorded to VCD and a python-can log
-  ledloc study    [--engine reference|device|both] [--grids ...] [--rhos ...] [--out DIR] [--jobs N]
-                                                  the paper's simulation study: CSV and plots
+  ledloc study    [--engine reference|device|both] [--grids ...] [--rhos ...] [--out DIR]
+                  [--jobs N | --scheduler tcp://HOST:PORT]  the paper's simulation study: CSV and plots
+  ledloc sweep    PLAN.toml [--out DIR] [--jobs N | --scheduler ...]
+                                                  a grid of board parameters x poses x fault plans
   ledloc check-board FILE                         static and emulated checks of a board revision
-  ledloc compare-boards A B [--poses N] [--strategy S]  two revisions side by side, with a verdict
+  ledloc compare-boards A B [--poses N] [--strategy S] [--jobs N | --scheduler ...]
+                                                  two revisions side by side, with a verdict
   ledloc bench    [--board REV] [--runs N] [--fixes N] [--json FILE]
                                                   the benchmarks (emulator MHz, fixes per second)
   ledloc identify [--board REV] [--port DEVICE]   ask the scanner who it is (emulated unless --port)
   ledloc emulate  [--board REV] [--fast]          serve the emulated scanner's UART on a pty
+
+The multi-fix commands (study, compare-boards, sweep) run on Dask (ledloc.runs.sweep): a LocalCluster
+of --jobs worker processes (default: every core), or the cluster of --scheduler (docs/sweeps.md).
 
 Exits non-zero with a one-line reason on bad options, a missing serial port, a firmware that does
 not match the board file, or a scanner that does not answer; `localize` exits 2 when a fix ran but
@@ -47,6 +53,7 @@ from ledloc.runs.bringup import emulated_bench, emulated_scanner, scanner_client
 
 if TYPE_CHECKING:
     from ledloc.faults.plan import FaultPlan
+    from ledloc.runs.sweep import Sweep
 
 FAILED = 1           # a failure, reported in one line
 NOT_LOCALIZED = 2    # localize: the fix ran, the robot was not localized
@@ -93,6 +100,25 @@ def scanner_session(args: argparse.Namespace,
         return
     with emulated_bench(board, seed=args.seed) as bench:
         yield scanner_client(bench, board), bench
+
+
+@contextmanager
+def sweep_session(args: argparse.Namespace, label: str) -> Iterator[Sweep]:
+    """The sweep engine the multi-fix commands run on: --scheduler's cluster, else a LocalCluster of
+    --jobs workers; its failures (no scheduler, a refused worker) as one line."""
+    from distributed import KilledWorker
+
+    from ledloc.runs.kit import KitError
+    from ledloc.runs.sweep import Sweep, SweepError
+
+    try:
+        with Sweep(args.scheduler, args.jobs or None, label,
+                   progress=False if getattr(args, "quiet", False) else None) as sweep:
+            yield sweep
+    except (SweepError, KitError) as exc:
+        raise CliError(str(exc)) from None
+    except KilledWorker as exc:
+        raise CliError(f"every worker that ran a task died ({exc}): see the workers' logs") from None
 
 
 def where(args: argparse.Namespace, board: Board) -> str:
@@ -245,10 +271,11 @@ def cmd_study(args: argparse.Namespace) -> int:
     plan = Plan(board=args.board, engines=engines, grids=_numbers(args.grids, int, "--grids"),
                 rhos=_numbers(args.rhos, float, "--rhos"), poses=args.poses,
                 device_rhos=_numbers(args.device_rhos, float, "--device-rhos"),
-                device_poses=args.device_poses, jobs=args.jobs or os.cpu_count() or 1, seed=args.seed)
+                device_poses=args.device_poses, seed=args.seed)
     board = load_board(args.board)
     try:
-        rows = run_study(plan, show_progress=not args.quiet)
+        with sweep_session(args, "study") as sweep:
+            rows = run_study(plan, sweep)
     except ValueError as exc:
         raise CliError(str(exc)) from None
     args.out.mkdir(parents=True, exist_ok=True)
@@ -276,14 +303,28 @@ def cmd_compare_boards(args: argparse.Namespace) -> int:
     if args.poses < 2:
         raise CliError(f"--poses wants at least 2, got {args.poses}")
     try:
-        rows = compare(args.a, args.b, args.strategy, args.estimator, args.poses, args.seed,
-                       args.jobs or os.cpu_count() or 1)
+        with sweep_session(args, "compare-boards") as sweep:
+            rows = compare(args.a, args.b, args.strategy, args.estimator, args.poses, args.seed, sweep)
     except IncomparableBoards as exc:
         raise CliError(str(exc)) from None
     print(report(rows, load_board(args.a).revision, load_board(args.b).revision))
     regressions = [r.figure for r in rows if r.regression]
     if regressions:
         raise CliError(f"{args.b} regresses against {args.a} on {', '.join(regressions)}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from ledloc.commands.sweep import SweepPlan, SweepPlanError, report, run
+
+    try:
+        plan = SweepPlan.load(args.plan)
+        with sweep_session(args, "sweep") as sweep:
+            points, outcomes = run(plan, sweep, args.out)
+    except SweepPlanError as exc:
+        raise CliError(str(exc), BAD_PLAN) from None
+    print(report(points, outcomes))
+    print(f"\nwrote {args.out / 'sweep.csv'}, {args.out / 'summary.json'}")
     return 0
 
 
@@ -410,6 +451,15 @@ def fix_options(p: argparse.ArgumentParser, pose: bool = True, strategy: bool = 
                        help="estimator (default: rigid-fit; circle3 with --strategy paper, the paper's own)")
 
 
+def sweep_options(p: argparse.ArgumentParser) -> None:
+    """Where a multi-fix command's tasks run."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=int, default=0,
+                       help="worker processes of the local cluster (default: every core)")
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="a Dask scheduler to run the tasks on its workers instead (docs/sweeps.md)")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ledloc", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -457,7 +507,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--device-rhos", default="0.5,0.75,1.0",
                    help="device sensing ranges (default 0.5,0.75,1.0)")
     p.add_argument("--device-poses", type=int, default=50, help="device poses per range (default 50)")
-    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: every core)")
+    sweep_options(p)
     p.add_argument("--seed", type=int, default=1, help="pose seed (default 1)")
     p.add_argument("--out", type=Path, default=Path("build/study"),
                    help="output folder (default build/study)")
@@ -474,8 +524,17 @@ def _parser() -> argparse.ArgumentParser:
     fix_options(p, pose=False)
     p.add_argument("--poses", type=int, default=50, help="seeded poses (default 50)")
     p.add_argument("--seed", type=int, default=1, help="pose seed (default 1)")
-    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: every core)")
+    sweep_options(p)
     p.set_defaults(func=cmd_compare_boards)
+
+    p = sub.add_parser("sweep", help="a grid of board-file parameters x seeded poses x fault plans")
+    p.add_argument("plan", type=Path, help="the sweep plan (TOML, docs/sweeps.md)")
+    p.add_argument("--out", type=Path, default=Path("build/sweep"),
+                   help="output folder: sweep.csv, summary.json, the variant board files "
+                        "(default build/sweep)")
+    sweep_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("bench", help="the benchmarks: emulator MHz vs plain simavr, fixes per second")
     p.add_argument("--board", default="rev-a", help="board revision or board file (default rev-a)")

@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 from ledloc.board.description import Board, load_board
 from ledloc.host.locate import default_estimator
-from ledloc.runs.fixes import run_parallel, summarize
+from ledloc.runs.fixes import run_fixes, summarize
 from ledloc.runs.poses import seeded_poses
+from ledloc.runs.sweep import Sweep
 
 
 @dataclass(frozen=True)
@@ -60,15 +61,14 @@ def comparable(a: Board, b: Board) -> None:
 
 
 def compare(board_a: str, board_b: str, strategy: str, estimator: str | None, poses: int, seed: int,
-            workers: int) -> list[Row]:
+            sweep: Sweep) -> list[Row]:
     a, b = load_board(board_a), load_board(board_b)
     comparable(a, b)
     chosen = estimator or default_estimator(strategy)
     sample = seeded_poses(a, poses, seed)
-    figures = []
-    for name, board in ((board_a, a), (board_b, b)):
-        outcomes, awake = run_parallel(name, strategy, chosen, sample, workers)
-        figures.append(summarize(outcomes, awake, board.matrix.pitch_mm))
+    runs = run_fixes(sweep, sweep.ship([a, b]), strategy, chosen, sample)
+    figures = [summarize(outcomes, board.matrix.pitch_mm)
+               for outcomes, board in zip(runs, (a, b), strict=True)]
     rows = []
     for t in TOLERANCES:
         va, vb = figures[0][t.figure], figures[1][t.figure]

@@ -29,12 +29,10 @@ from __future__ import annotations
 
 import csv
 import math
-import sys
-import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -48,8 +46,13 @@ from ledloc.reference.estimators import (
     rigid_fit,
     sensor_points,
 )
-from ledloc.reference.geometry import DiskSensing, Grid, Robot, Scene, random_poses
+from ledloc.reference.geometry import DiskSensing, Grid, Pose, Robot, Scene, random_poses
 from ledloc.reference.strategies import run
+from ledloc.runs.environment import Environment
+from ledloc.runs.kit import BoardRef
+
+if TYPE_CHECKING:
+    from ledloc.runs.sweep import Sweep
 
 GRIDS = (16, 32, 42, 64)
 SENSOR_COUNTS = tuple(range(1, 17))
@@ -186,36 +189,50 @@ def height_for_range(board: Board, rho: float) -> float:
     return (low + high) / 2
 
 
-def device_rows(board_name: str, rho: float, count: int, seed: int) -> list[Row]:
-    """The device's figures at one rho: both pipelines on the same seeded poses."""
+@dataclass(frozen=True)
+class DevicePose:
+    """What the device did at one pose: per pipeline, the position error (None without a fix); and
+    the paper pipeline's detection (its rows phase attributes every LED an LDR sees, geometry-notes)."""
+
+    errors: dict[str, float | None]
+    every_ldr_detected: bool
+    seen: tuple[int, ...]  # LEDs each LDR saw
+
+
+def device_pose(ref: BoardRef, height_mm: float, pose: Pose) -> DevicePose:
+    """Both pipelines at one pose on a fresh bench with the LDRs at height_mm: a sweep's task."""
     from ledloc.host.locate import locate
     from ledloc.runs.bringup import emulated_scanner
-    from ledloc.runs.environment import Environment
 
-    board = load_board(board_name)
-    grid = Grid.from_board(board)
-    scene = Scene(grid, Robot.from_board(board))
-    poses = random_poses(np.random.default_rng([seed, int(rho * 1000)]), count, scene)
-    env = Environment(board.optics.ambient_lux, height_for_range(board, rho), 0.0)
-    full, seen = 0, []
-    errors: dict[str, list[float]] = {name: [] for name, _, _ in DEVICE_PIPELINES}
-    with emulated_scanner(board) as (bench, client):
-        env.apply(bench.light)
-        for pose in poses:
-            bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
-            for name, strategy, estimator in DEVICE_PIPELINES:
-                fix = locate(client, board, strategy, estimator)
-                if fix.ok:
-                    errors[name].append(math.hypot(fix.x - pose.x, fix.y - pose.y))
-                if name == "paper":  # its rows phase attributes every LED an LDR sees (geometry-notes.md)
-                    full += all(s.detected for s in fix.sensors)
-                    seen.extend(s.count if s.detected else 0 for s in fix.sensors)
-    n = board.robot.sensor_count
-    rows = [Row("device", grid.cols, rho, n, "", FULL, *_prop(full, count)),
-            Row("device", grid.cols, rho, n, "", NEIGHBOURS, *_mean(seen))]
-    for name in errors:
-        rows.append(Row("device", grid.cols, rho, n, name, ERROR, *_mean(errors[name])))
-        rows.append(Row("device", grid.cols, rho, n, name, LOCALIZED, *_prop(len(errors[name]), count)))
+    errors: dict[str, float | None] = {}
+    with ref.bench_images() as (board, images), emulated_scanner(board, images) as (bench, client):
+        Environment(board.optics.ambient_lux, height_mm, 0.0).apply(bench.light)
+        bench.light.set_pose(pose.x, pose.y, pose.heading_deg)
+        for name, strategy, estimator in DEVICE_PIPELINES:
+            fix = locate(client, board, strategy, estimator)
+            errors[name] = math.hypot(fix.x - pose.x, fix.y - pose.y) if fix.ok else None
+            if name == "paper":
+                detected = all(s.detected for s in fix.sensors)
+                seen = tuple(s.count if s.detected else 0 for s in fix.sensors)
+    return DevicePose(errors, detected, seen)
+
+
+def device_poses(board: Board, rho: float, count: int, seed: int) -> list[Pose]:
+    scene = Scene(Grid.from_board(board), Robot.from_board(board))
+    return random_poses(np.random.default_rng([seed, int(rho * 1000)]), count, scene)
+
+
+def device_rows(board: Board, rho: float, results: Sequence[DevicePose]) -> list[Row]:
+    """The device's figures at one rho from its poses' results."""
+    grid, n, count = board.matrix.cols, board.robot.sensor_count, len(results)
+    full = sum(r.every_ldr_detected for r in results)
+    seen = [c for r in results for c in r.seen]
+    rows = [Row("device", grid, rho, n, "", FULL, *_prop(full, count)),
+            Row("device", grid, rho, n, "", NEIGHBOURS, *_mean(seen))]
+    for name, _, _ in DEVICE_PIPELINES:
+        errors = [r.errors[name] for r in results if r.errors[name] is not None]
+        rows.append(Row("device", grid, rho, n, name, ERROR, *_mean(errors)))
+        rows.append(Row("device", grid, rho, n, name, LOCALIZED, *_prop(len(errors), count)))
     return rows
 
 
@@ -231,54 +248,42 @@ class Plan:
     poses: int = 400
     device_rhos: tuple[float, ...] = DEVICE_RHOS
     device_poses: int = 50
-    jobs: int = 1
     seed: int = 1
 
 
-def progress(done: int, total: int, started: float, stream=sys.stderr) -> None:  # noqa: ANN001
-    width = 30
-    filled = width * done // total
-    elapsed = time.monotonic() - started
-    eta = elapsed / done * (total - done) if done else math.nan
-    stream.write(f"\rstudy [{'#' * filled}{'.' * (width - filled)}] {done}/{total}  {elapsed:5.0f} s"
-                 f"  eta {eta:4.0f} s")
-    if done == total:
-        stream.write("\n")
-    stream.flush()
-
-
-def _jobs(plan: Plan, board: Board) -> list[tuple[Callable, tuple]]:
+def _cells(plan: Plan, board: Board) -> list[Cell]:
     robot = Robot.from_board(board)
-    jobs: list[tuple[Callable, tuple]] = []
     engines = set(plan.engines)
     # The device comparison needs the reference at the device's rho on its grid too.
     rhos_by_grid = {g: set(plan.rhos) if "reference" in engines else set() for g in plan.grids}
     if "device" in engines:
         rhos_by_grid.setdefault(board.matrix.cols, set()).update(plan.device_rhos)
-    for g, rhos in rhos_by_grid.items():
-        for rho in sorted(rhos):
-            cell = Cell(g, rho, robot.radius, robot.sensor0_deg, plan.poses, plan.seed, True,
-                        SENSOR_COUNTS if "reference" in engines else (robot.sensor_count,),
-                        robot.sensor_count)
-            jobs.append((reference_cell, (cell,)))
-    if "device" in engines:
-        jobs += [(device_rows, (plan.board, rho, plan.device_poses, plan.seed)) for rho in plan.device_rhos]
-    return jobs
+    return [Cell(g, rho, robot.radius, robot.sensor0_deg, plan.poses, plan.seed, True,
+                 SENSOR_COUNTS if "reference" in engines else (robot.sensor_count,), robot.sensor_count)
+            for g, rhos in rhos_by_grid.items() for rho in sorted(rhos)]
 
 
-def run_study(plan: Plan, show_progress: bool = True) -> list[Row]:
+def run_study(plan: Plan, sweep: Sweep) -> list[Row]:
+    """The plan's reference cells and device poses as one sweep's tasks; the rows in a fixed order."""
     board = load_board(plan.board)
     if "device" in plan.engines and board.matrix.rows != board.matrix.cols:
         raise ValueError("the device engine needs a square floor")
-    jobs = _jobs(plan, board)
-    rows: list[Row] = []
-    started = time.monotonic()
-    with ProcessPoolExecutor(max_workers=max(1, plan.jobs)) as pool:
-        futures = [pool.submit(fn, *args) for fn, args in jobs]
-        for i, future in enumerate(as_completed(futures), 1):
-            rows.extend(future.result())
-            if show_progress:
-                progress(i, len(futures), started)
+    calls: list[tuple[Callable, tuple]] = [(reference_cell, (cell,)) for cell in _cells(plan, board)]
+    device: list[tuple[float, int]] = []  # (rho, poses) in the order their tasks follow the cells
+    if "device" in plan.engines:
+        heights = {rho: height_for_range(board, rho) for rho in plan.device_rhos}
+        (ref,) = sweep.ship([board])
+        for rho in plan.device_rhos:
+            poses = device_poses(board, rho, plan.device_poses, plan.seed)
+            calls += [(device_pose, (ref, heights[rho], pose)) for pose in poses]
+            device.append((rho, len(poses)))
+    results = sweep.run(calls, label="study")
+    cells = len(calls) - sum(n for _, n in device)
+    rows = [row for cell_rows in results[:cells] for row in cell_rows]
+    at = cells
+    for rho, n in device:
+        rows += device_rows(board, rho, results[at:at + n])
+        at += n
     return sorted(rows, key=lambda r: (r.engine, r.grid, r.rho, r.sensors, r.pipeline, r.quantity))
 
 

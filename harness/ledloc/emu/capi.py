@@ -19,6 +19,7 @@ from ctypes import (
     c_void_p,
 )
 from functools import cache
+from pathlib import Path
 
 from ledloc.paths import EMULATOR_LIB
 
@@ -118,16 +119,28 @@ def _apply(lib: ctypes.CDLL, signatures: dict[str, tuple[object, list[object]]])
         fn.argtypes = argtypes
 
 
+_library_path = EMULATOR_LIB  # use_library() points a process at another copy (a sweep worker's)
+
+
+def use_library(path: Path) -> None:
+    """Load the emulator library from ``path`` from now on (a sweep worker's copy, shipped by content:
+    ledloc.runs.sweep). Benches opened before keep working only if they are closed first."""
+    global _library_path
+    if Path(path) != _library_path:
+        _library_path = Path(path)
+        library.cache_clear()
+
+
 @cache
 def library() -> ctypes.CDLL:
     """Load the library once per process and declare every function's types."""
-    if not EMULATOR_LIB.exists():
-        raise EmulatorLibraryError(f"{EMULATOR_LIB} is missing: build it with `make -C emulator`")
-    lib = ctypes.CDLL(str(EMULATOR_LIB))
+    path = _library_path
+    if not path.exists():
+        raise EmulatorLibraryError(f"{path} is missing: build it with `make -C emulator`")
+    lib = ctypes.CDLL(str(path))
     _apply(lib, _SIGNATURES)
     if lib.lle_api_version() != API_VERSION:
         raise EmulatorLibraryError(
-            f"{EMULATOR_LIB} has API version {lib.lle_api_version()}, the harness needs "
-            f"{API_VERSION}: rebuild it"
+            f"{path} has API version {lib.lle_api_version()}, the harness needs {API_VERSION}: rebuild it"
         )
     return lib
