@@ -530,8 +530,7 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="a grid of board-file parameters x seeded poses x fault plans")
     p.add_argument("plan", type=Path, help="the sweep plan (TOML, docs/sweeps.md)")
     p.add_argument("--out", type=Path, default=Path("build/sweep"),
-                   help="output folder: sweep.csv, summary.json, the variant board files "
-                        "(default build/sweep)")
+                   help="output folder: sweep.csv and summary.json (default build/sweep)")
     sweep_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)

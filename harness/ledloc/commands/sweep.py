@@ -39,12 +39,14 @@ import numpy as np
 from ledloc.board.description import Board, BoardError, load_board
 from ledloc.faults.plan import FaultPlan, FaultPlanError
 from ledloc.host.locate import STRATEGIES, default_estimator
+from ledloc.paths import BUILD_DIR
 from ledloc.reference.geometry import heading_error_deg
 from ledloc.runs.fixes import WALL_FIGURES, Outcome, fix_pose, summarize
 from ledloc.runs.poses import seeded_poses
 from ledloc.runs.sweep import Sweep
 
 NO_FAULTS = "none"
+VARIANTS_DIR = BUILD_DIR / "sweep-boards"
 PLAN_KEYS = {"seed", "poses", "strategy", "estimator", "verify", "grid"}
 
 
@@ -197,8 +199,9 @@ COLUMNS = ("point", "board", "faults", "pose", "x", "y", "heading_deg", "bench_s
 
 
 def run(plan: SweepPlan, sweep: Sweep, out: Path) -> tuple[list[Point], list[list[Outcome]]]:
-    """Every point's fixes as one sweep; writes out/sweep.csv and out/summary.json."""
-    points = plan.points(out / "boards")
+    """Every point's fixes as one sweep; writes out/sweep.csv and out/summary.json. The variant board
+    files go to VARIANTS_DIR, named by their content, so a variant's firmware is built once."""
+    points = plan.points(VARIANTS_DIR)
     refs = dict(zip((p.number for p in points), sweep.ship([p.board for p in points]), strict=True))
     poses = {p.number: seeded_poses(p.board, plan.poses, plan.seed) for p in points}
     seeds = {(p.number, i): p.plan.seed if p.plan else bench_seed(plan.seed, p.number, i)
