@@ -34,8 +34,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ledloc.board.description import Board, BoardError, load_board
 from ledloc.faults.plan import FaultPlan, FaultPlanError
 from ledloc.host.locate import STRATEGIES, default_estimator
@@ -43,7 +41,7 @@ from ledloc.paths import BUILD_DIR
 from ledloc.reference.geometry import heading_error_deg
 from ledloc.runs.fixes import WALL_FIGURES, Outcome, fix_pose, summarize
 from ledloc.runs.poses import seeded_poses
-from ledloc.runs.sweep import Sweep
+from ledloc.runs.sweep import Sweep, task_seed
 
 NO_FAULTS = "none"
 VARIANTS_DIR = BUILD_DIR / "sweep-boards"
@@ -188,11 +186,6 @@ def variant(base: Board, setting: tuple[tuple[str, Any], ...], folder: Path, pla
     return board
 
 
-def bench_seed(plan_seed: int, point: int, pose: int) -> int:
-    """A sound floor's bench seed: from the plan's seed and the task's place, not from any worker."""
-    return int(np.random.SeedSequence([plan_seed, point, pose]).generate_state(1, np.uint64)[0])
-
-
 COLUMNS = ("point", "board", "faults", "pose", "x", "y", "heading_deg", "bench_seed", "status", "est_x",
            "est_y", "est_heading_deg", "error_pitch", "heading_error_deg", "frames", "scan_s", "retries",
            "agrees", "findings")
@@ -204,7 +197,7 @@ def run(plan: SweepPlan, sweep: Sweep, out: Path) -> tuple[list[Point], list[lis
     points = plan.points(VARIANTS_DIR)
     refs = dict(zip((p.number for p in points), sweep.ship([p.board for p in points]), strict=True))
     poses = {p.number: seeded_poses(p.board, plan.poses, plan.seed) for p in points}
-    seeds = {(p.number, i): p.plan.seed if p.plan else bench_seed(plan.seed, p.number, i)
+    seeds = {(p.number, i): p.plan.seed if p.plan else task_seed(plan.seed, p.number, i)
              for p in points for i in range(plan.poses)}
     outcomes = sweep.map(fix_pose, [(refs[p.number], plan.strategy, plan.estimator, pose, seeds[p.number, i],
                                      p.plan, plan.verify)

@@ -1,6 +1,6 @@
 """Broken hardware under the robot: one injected hardware fault per pose, a ``LOC ... VERIFY`` on a
 fresh bench, and whether the device reported it — the engine of tests/faults/test_hardware_faults.py
-and benchmarks/hardware_faults.py.
+and benchmarks/hardware_faults.py (each case a task of a sweep: ``survey_case``).
 
 Each case is a pose and a fault plan (ledloc.faults) with its seed, so it replays as it ran
 (``Case.describe``). Faults are drawn where they can matter: an LED fault on an LED (a column, a latch
@@ -30,6 +30,8 @@ from ledloc.faults.plan import ColumnDead, Fault, FaultPlan, LatchStuck, LdrDead
 from ledloc.host.locate import Fix, locate
 from ledloc.reference.geometry import Pose
 from ledloc.runs.bringup import emulated_scanner
+from ledloc.runs.fixes import reference
+from ledloc.runs.kit import BoardRef
 from ledloc.runs.oracle import Reference, accuracy_bound
 
 SURVEY_KINDS = ("ldr-dead", "ldr-stuck", "latch-stuck-high", "latch-stuck-low", "column-dead", "led-dead")
@@ -116,4 +118,10 @@ def run_case(board: Board, ref: Reference, case: Case, images: dict[str, Path] |
     affected = affects_scan(ref.model, board, case.pose, case.fault)
     return Outcome(case, affected, reported(board, case.fault, fix), fix, error,
                    error is None or error <= accuracy_bound(ref))
+
+
+def survey_case(ref: BoardRef, case: Case) -> Outcome:
+    """run_case as a sweep's task (ledloc.runs.sweep), on the worker's copy of the board and images."""
+    with ref.bench_images() as (board, images):
+        return run_case(board, reference(ref), case, images)
 

@@ -28,6 +28,7 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
+import numpy as np
 from distributed import Client, LocalCluster, WorkerPlugin, as_completed
 
 from ledloc.board.description import Board
@@ -36,6 +37,12 @@ from ledloc.runs.kit import BoardRef, Kit, KitError
 CONNECT_TIMEOUT_S = 30
 WORKER_WAIT_S = 60
 CACHE_FOLDER = "ledloc-kits"
+
+
+def task_seed(seed: int, *place: int) -> int:
+    """A task's bench seed from the plan's seed and the task's place in the plan (never from the worker
+    or the order tasks ran in): distinct places give independent streams."""
+    return int(np.random.SeedSequence([seed, *place]).generate_state(1, np.uint64)[0])
 
 
 class SweepError(RuntimeError):
@@ -92,36 +99,46 @@ class Sweep:
         self.workers = workers or os.cpu_count() or 1
         self.label = label
         self.progress = progress
-        self.client: Client | None = None
+        self._client: Client | None = None
         self._cluster: LocalCluster | None = None
         self._plugins: list[str] = []
 
     def __enter__(self) -> Sweep:
+        return self
+
+    @property
+    def client(self) -> Client:
+        """The Dask client, connected on first use (so a bad plan fails before any cluster starts)."""
+        if self._client is None:
+            self._client = self._connect()
+        return self._client
+
+    def _connect(self) -> Client:
         if self.scheduler is None:
             self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                          dashboard_address=None, silence_logs=logging.ERROR)
-            self.client = Client(self._cluster)
-            return self
+            return Client(self._cluster)
         try:
-            self.client = Client(self.scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+            client = Client(self.scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise SweepError(f"cannot reach the Dask scheduler at {self.scheduler}: {exc}") from None
         try:
-            self.client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+            client.wait_for_workers(1, timeout=WORKER_WAIT_S)
         except TimeoutError:
-            self.client.close()
+            client.close()
             raise SweepError(f"no worker joined the scheduler at {self.scheduler} within {WORKER_WAIT_S} s: "
                              "start some (docs/sweeps.md)") from None
-        return self
+        return client
 
     def __exit__(self, *exc: object) -> None:
-        assert self.client is not None
+        if self._client is None:
+            return
         for name in self._plugins:  # a long-lived cluster should not keep every sweep's kit
             try:
-                self.client.unregister_worker_plugin(name)
+                self._client.unregister_worker_plugin(name)
             except Exception:  # noqa: BLE001 - best effort: the workers may already be gone
                 pass
-        self.client.close()
+        self._client.close()
         if self._cluster is not None:
             self._cluster.close()
 
@@ -133,7 +150,6 @@ class Sweep:
         """Build the boards' images and the emulator, hand them to every worker; the boards' refs."""
         kit = Kit.build(list(boards))
         plugin = KitPlugin(kit)
-        assert self.client is not None
         try:
             self.client.register_plugin(plugin, name=plugin.name)
         except KitError as exc:
@@ -150,7 +166,6 @@ class Sweep:
 
     def run(self, calls: Iterable[tuple[Callable[..., Any], tuple]], label: str | None = None) -> list[Any]:
         """fn(*args) for each (fn, args), on the workers; the results in the order of calls."""
-        assert self.client is not None
         calls = list(calls)
         if not calls:
             return []
