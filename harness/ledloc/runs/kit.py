@@ -132,7 +132,8 @@ class Kit:
                 ctypes.CDLL(str(folder / LIBRARY_NAME))
             except OSError as exc:
                 raise KitError(f"this worker cannot load the emulator library ({exc}): install simavr's "
-                               "shared library and libelf (Debian: apt-get install simavr libelf1)") from None
+                               "shared library and libelf "
+                               "(Debian: apt-get install libsimavr2 libelf1)") from None
         except KitError as exc:
             _FAILURES[self.digest] = str(exc)
             raise
