@@ -94,3 +94,12 @@ def test_the_progress_bar_draws_only_on_a_terminal(stream: io.StringIO, drawn: b
     bar.step()
     bar.step()
     assert (stream.getvalue().endswith("2/2  ") or "] 2/2" in stream.getvalue()) is drawn
+
+
+def test_an_unreachable_scheduler_is_one_line_naming_it(tmp_path: Path) -> None:
+    (tmp_path / "plan.toml").write_text("poses = 2\n")
+    done = subprocess.run([sys.executable, "-m", "ledloc", "sweep", str(tmp_path / "plan.toml"),
+                           "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path / "out")], cwd=REPO_ROOT,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1 and "Traceback" not in done.stderr
+    assert done.stderr.startswith("ledloc sweep: cannot reach the Dask scheduler at tcp://127.0.0.1:1")

@@ -34,7 +34,7 @@ from distributed import Client, LocalCluster, WorkerPlugin, as_completed
 from ledloc.board.description import Board
 from ledloc.runs.kit import BoardRef, Kit, KitError
 
-CONNECT_TIMEOUT_S = 30
+CONNECT_TIMEOUT_S = 10
 WORKER_WAIT_S = 60
 CACHE_FOLDER = "ledloc-kits"
 
@@ -150,8 +150,9 @@ class Sweep:
         """Build the boards' images and the emulator, hand them to every worker; the boards' refs."""
         kit = Kit.build(list(boards))
         plugin = KitPlugin(kit)
+        client = self.client
         try:
-            self.client.register_plugin(plugin, name=plugin.name)
+            client.register_plugin(plugin, name=plugin.name)
         except KitError as exc:
             raise SweepError(f"{self.where} refused the sweep: {exc}") from None
         except Exception as exc:  # noqa: BLE001 - what a worker's set-up raised, reported as it said
