@@ -7,7 +7,7 @@ tests/harness/test_layers.py, the import-linter contract in pyproject.toml):
 - ``ledloc.testing`` — the pytest plugin and hypothesis strategies (the only layer that imports
   pytest or hypothesis);
 - ``ledloc.runs`` — fixes run and judged: the emulated rig's bring-up, the oracle against the
-  reference, many seeded fixes, the hardware-fault survey;
+  reference, the sweep engine (Dask), many seeded fixes, the hardware-fault survey;
 - ``ledloc.faults`` — fault plans as data, installed on a bench, and what the reference says a fault
   does to a scan;
 - ``ledloc.emu`` (the emulated bench: ctypes bindings, parts' Python faces, VCD, python-can),
