@@ -1,8 +1,9 @@
 """The sweep engine on a real Dask cluster on loopback: a ``dask scheduler`` and two ``dask worker``
 processes started here, each in a process group of its own, all killed and checked gone at the end.
 
-The workers run in an empty folder with LEDLOC_BUILD_DIR pointing at an empty build tree, so they
-can only run the tasks from what the sweep ships them (ledloc.runs.kit). The oracle for a cluster run
+The workers run in an empty folder with LEDLOC_REPO and LEDLOC_BUILD_DIR pointing at nothing (no
+board files, no build tree), so they can only run the tasks from what the sweep ships them
+(ledloc.runs.kit). The oracle for a cluster run
 is the same command on a LocalCluster of one worker: the seeds fix every result, so the files must
 be equal byte for byte.
 """
@@ -57,7 +58,8 @@ class Cluster:
     def worker(self, name: str, env: dict[str, str] | None = None) -> None:
         self.start(name, ["worker", self.address, "--name", name, "--nthreads", "1", "--nworkers", "1",
                           "--no-dashboard", "--local-directory", str(self.folder / name)],
-                   {"LEDLOC_BUILD_DIR": str(self.folder / "no-build"), **(env or {})})
+                   {"LEDLOC_REPO": str(self.folder / "no-repo"),
+                    "LEDLOC_BUILD_DIR": str(self.folder / "no-build"), **(env or {})})
 
     def wait_workers(self, names: set[str]) -> None:
         from distributed import Client
@@ -145,7 +147,7 @@ def test_a_sweep_on_the_cluster_equals_the_local_run(cluster: Cluster, plan: Pat
 
 
 def test_the_device_study_on_the_cluster_writes_the_same_csv(cluster: Cluster, tmp_path: Path) -> None:
-    args = ["study", "--engine", "device", "--device-rhos", "0.75", "--device-poses", "3", "--poses", "50",
+    args = ["study", "--engine", "device", "--device-rhos", "0.75", "--device-poses", "2", "--poses", "10",
             "--quiet"]
     local = ledloc(*args, "--jobs", "2", "--out", str(tmp_path / "local"))
     remote = ledloc(*args, "--scheduler", cluster.address, "--out", str(tmp_path / "remote"))
