@@ -115,8 +115,10 @@ class Sweep:
 
     def _connect(self) -> Client:
         if self.scheduler is None:
+            # Workers' logs off: a task's error reaches the client anyway, and a worker whose heartbeat
+            # meets the closing scheduler would print a traceback at every command's end.
             self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=None, silence_logs=logging.ERROR)
+                                         dashboard_address=None, silence_logs=logging.CRITICAL)
             return Client(self._cluster)
         try:
             client = Client(self.scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
