@@ -187,6 +187,7 @@ verify-board: $(GEN_FILES)
 	    echo "firmware: generated board files in $(GEN_DIR) failed verification." >&2; \
 	    echo "firmware: never edit them; change $(BOARD_TOML) or run 'make clean'." >&2; \
 	    exit 1; }
+	$(Q)$(PYTHON) -m ledloc.board.firmware verify  # the firmware's constants the harness uses, current
 
 # The compile flags as a file that changes only when they do: objects depend on it, so a change of
 # flags (e.g. EXTRA_CFLAGS, or the -g level) rebuilds them.

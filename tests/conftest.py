@@ -48,7 +48,7 @@ def radio_timeout_s(board: Board, settle_s: float = 0.0) -> float:
 
 
 # CAL's default dark settling, as the firmware has it
-CAL_SETTLE_S = firmware.define("firmware/scanner/radio_commands.h", "RADIO_CAL_SETTLE_MS") / 1000
+CAL_SETTLE_S = firmware.facts()["cal_settle_ms"] / 1000
 
 
 def calibrate(client: ScannerClient, board: Board) -> None:

@@ -4,14 +4,13 @@ values the Python side uses seen to follow an edit of the C side."""
 
 from __future__ import annotations
 
-import shutil
+import json
 from pathlib import Path
 
 import pytest
 
 from ledloc.board import firmware
 from ledloc.host import locate
-from ledloc.paths import REPO_ROOT
 
 HEADER = """
 #ifndef X_H
@@ -66,30 +65,33 @@ def test_the_c_compiler_works_out_what_only_c_can(sources: Path) -> None:
         firmware.evaluated(str(sources / "x.h"), ("BITS",), ())  # SIDE not given
 
 
-def test_the_python_side_follows_an_edit_of_the_firmware(tmp_path: Path) -> None:
-    """A copy of verify.h and search.h with other values: what the readers give changes with them
-    (nothing on the Python side is a copy that could go stale)."""
-    verify = tmp_path / "verify.h"
-    verify.write_text((REPO_ROOT / "firmware/scanner/verify.h").read_text()
-                      .replace("#define VERIFY_MAX_ITEMS 32", "#define VERIFY_MAX_ITEMS 31"))
-    assert locate.VERIFY_MAX_ITEMS == 32
-    assert firmware.define(str(verify), "VERIFY_MAX_ITEMS") == 31
-    search = tmp_path / "search.h"
-    shutil.copy(REPO_ROOT / "firmware/scanner/search.h", search)
-    text = search.read_text().replace("(2u * SEARCH_COL_BITS + 2u * SEARCH_ROW_BITS)",
-                                      "(2u * SEARCH_COL_BITS + 2u * SEARCH_ROW_BITS + 1u)")
-    search.write_text(text)
-    grid = (("FRAME_ROWS", 16), ("FRAME_COLS", 16), ("FRAME_LEDS", 256))
-    assert firmware.evaluated(str(search), ("SEARCH_GRAY_FRAMES",), grid) == {"SEARCH_GRAY_FRAMES": 17}
-    assert locate.worst_case_frames("gray", 16, 16) == 16
+def test_the_generated_facts_are_the_sources_and_the_python_side_uses_them() -> None:
+    assert firmware.facts() == firmware.read_facts()
+    assert locate.VERIFY_MAX_ITEMS == firmware.define("firmware/scanner/verify.h", "VERIFY_MAX_ITEMS")
+    assert locate.STRATEGIES == tuple(firmware.read_facts()["strategies"])
 
 
-def test_the_worst_cases_are_the_paper_s_and_the_codes_counts() -> None:
-    """search.h's formulas against the strategies' definitions (docs/geometry.md): a full halving
-    tree over the columns, then over each column's rows; two Gray planes (and complements) per bit
-    of each axis; one frame per LED."""
-    for rows, cols in ((16, 16), (12, 10), (1, 1)):
-        assert locate.worst_case_frames("paper", rows, cols) == 2 * (cols - 1) + cols * 2 * (rows - 1)
-        assert locate.worst_case_frames("gray", rows, cols) == 2 * (cols - 1).bit_length() + \
-            2 * (rows - 1).bit_length()
-        assert locate.worst_case_frames("raster", rows, cols) == rows * cols
+def test_a_stale_facts_file_fails_verification_naming_what_changed(tmp_path: Path, monkeypatch,
+                                                                    capsys) -> None:
+    """What every firmware build runs (firmware/Makefile): a facts file that no longer matches the
+    sources (here VERIFY_MAX_ITEMS changed in the firmware) is refused, naming the fact."""
+    stale = dict(firmware.read_facts(), verify_max_items=31)
+    facts_file = tmp_path / "firmware_facts.json"
+    facts_file.write_text(json.dumps(stale))
+    monkeypatch.setattr(firmware, "FACTS_FILE", facts_file)
+    assert firmware.main(["verify"]) == 1
+    assert "verify_max_items" in capsys.readouterr().err
+    assert firmware.main(["generate"]) == 0 and firmware.main(["verify"]) == 0
+    assert json.loads(facts_file.read_text())["verify_max_items"] == 32
+
+
+@pytest.mark.parametrize(("rows", "cols"), [(16, 16), (12, 10), (1, 1), (64, 64), (3, 200)])
+def test_the_worst_cases_are_search_h_s_own(rows: int, cols: int) -> None:
+    """The Python formulas against the header's macros worked out by the C compiler for the grid:
+    a change of search.h's formulas fails here."""
+    grid = (("FRAME_ROWS", rows), ("FRAME_COLS", cols), ("FRAME_LEDS", rows * cols))
+    names = {"paper": "SEARCH_PAPER_MAX_FRAMES", "gray": "SEARCH_GRAY_FRAMES",
+             "raster": "SEARCH_RASTER_FRAMES"}
+    device = firmware.evaluated("firmware/scanner/search.h", tuple(names.values()), grid)
+    ours = {s: locate.worst_case_frames(s, rows, cols) for s in names}
+    assert ours == {s: device[n] for s, n in names.items()}

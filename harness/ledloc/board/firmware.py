@@ -1,10 +1,16 @@
-"""The firmware's own constants, as the Python side needs them, read from the firmware's sources.
+"""The firmware's own constants, as the Python side needs them, generated from the firmware's sources.
 
 The host client must name the strategies and estimators LOC takes, count its check frames and bound
 VERIFY; the bench must size the matrix bitmap and the air's packets. None of these is copied by hand:
 each is read from the C file that defines it — a ``#define`` of an integer expression, an enum
-member, or a table of PROGMEM names indexed by an enum — so a change on the C side is what the Python
-side sees, and a constant that moved or changed form is an error naming the file and the name.
+member, or a table of PROGMEM names indexed by an enum — into ``firmware_facts.json`` beside this
+module (package data, so an installed ledloc and a sweep worker without a clone have them too):
+
+    python -m ledloc.board.firmware generate   # rewrite firmware_facts.json from the sources
+    python -m ledloc.board.firmware verify     # exit 1 if it is stale (every firmware build runs it)
+
+A constant that moved or changed form is an error naming the file and the name; a stale file fails
+the build, naming what changed.
 
 `define` reads only what C states plainly: integer literals (``2u``, ``0x20``), other object-like
 macros of the same file, ``+ - * / % << >> ( )`` and casts to an integer type; anything else is
@@ -17,6 +23,7 @@ from __future__ import annotations
 
 import ast
 import functools
+import json
 import os
 import re
 import subprocess
@@ -181,3 +188,83 @@ def evaluated(relative: str, names: tuple[str, ...], given: tuple[tuple[str, int
                                     f"{dict(given)}: {built.stderr.strip().splitlines()[:3]}")
         out = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60, check=True).stdout
     return {name: int(value) for name, value in (line.split() for line in out.splitlines())}
+
+
+# -- the facts the Python side uses, and their file -------------------------------------------------
+_LOCATE_C, _SEARCH_H = "firmware/scanner/locate.c", "firmware/scanner/search.h"
+FACTS_FILE = Path(__file__).with_name("firmware_facts.json")
+
+
+def read_facts() -> dict[str, object]:
+    """Every fact, read from the repository's sources now."""
+    strategies = name_table(_LOCATE_C, "strategy_names", _SEARCH_H)
+    estimators = name_table(_LOCATE_C, "estimator_names", _LOCATE_C)
+
+    def named(table: tuple[str, ...], header: str, define_name: str) -> str:
+        return table[enum_value(header, define_text(_LOCATE_C, define_name))]
+
+    causes = enum_members("emulator/include/ledloc_emu.h", "LLE_RESET_POWER_ON")
+    return {
+        "strategies": list(strategies),
+        "estimators": list(estimators),
+        "default_strategy": named(strategies, _SEARCH_H, "LOCATE_DEFAULT_STRATEGY"),
+        "default_estimator": named(estimators, _LOCATE_C, "LOCATE_DEFAULT_ESTIMATOR"),
+        "paper_estimator": named(estimators, _LOCATE_C, "LOCATE_PAPER_ESTIMATOR"),
+        "check_frames": enum_value("firmware/scanner/check.h", "CHECK_FRAMES"),
+        "check_max_frames": enum_value("firmware/scanner/check.h", "CHECK_MAX_FRAMES"),
+        "verify_max_items": define("firmware/scanner/verify.h", "VERIFY_MAX_ITEMS"),
+        "recal_max": define("firmware/scanner/recalibrate.h", "RECAL_MAX"),
+        "cal_settle_ms": define("firmware/scanner/radio_commands.h", "RADIO_CAL_SETTLE_MS"),
+        "matrix_bitmap_bytes": define("emulator/parts/matrix.h", "MATRIX_BITMAP_BYTES"),
+        "uart_default_baud": define("emulator/src/uart_bridge.c", "UART_DEFAULT_BAUD"),
+        "air_max_address": define("emulator/parts/air_packet.h", "AIR_MAX_ADDRESS"),
+        "air_max_payload": define("emulator/parts/air_packet.h", "AIR_MAX_PAYLOAD"),
+        # enum lle_reset_cause, named as fault plans and the CLI name them (LLE_RESET_BROWN_OUT: brown-out)
+        "reset_causes": {name.removeprefix("LLE_RESET_").lower().replace("_", "-"): value
+                         for name, value in causes.items()},
+    }
+
+
+def _text(facts: dict[str, object]) -> str:
+    return json.dumps(facts, indent=1, sort_keys=True) + "\n"
+
+
+@functools.cache
+def facts() -> dict[str, object]:
+    """The generated facts (firmware_facts.json)."""
+    try:
+        return json.loads(FACTS_FILE.read_text())
+    except (OSError, ValueError) as exc:
+        raise FirmwareFactError(f"{FACTS_FILE}: cannot read it ({exc}): python -m ledloc.board.firmware "
+                                "generate writes it from the firmware's sources") from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+    import sys
+
+    parser = argparse.ArgumentParser(prog="python -m ledloc.board.firmware",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("action", choices=("generate", "verify"))
+    args = parser.parse_args(argv)
+    try:
+        fresh = _text(read_facts())
+    except FirmwareFactError as exc:
+        print(f"ledloc.board.firmware: {exc}", file=sys.stderr)
+        return 1
+    if args.action == "generate":
+        if not FACTS_FILE.exists() or FACTS_FILE.read_text() != fresh:
+            FACTS_FILE.write_text(fresh)
+        return 0
+    old = FACTS_FILE.read_text() if FACTS_FILE.exists() else ""
+    if old != fresh:
+        now, was = json.loads(fresh), json.loads(old) if old else {}
+        changed = sorted(k for k in now if was.get(k) != now[k])
+        print(f"{FACTS_FILE}: stale ({', '.join(changed)} changed in the firmware): run python -m "
+              "ledloc.board.firmware generate", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -7,12 +7,15 @@
                   [--radio-log FILE] [--from S] [--to S]   one fix recorded to VCD and a python-can log
   ledloc run      IMAGE [--role R] [--timeout T] [--expect-text T] [--fail-text T] [--input T]
                                                   one image judged by its UART output
-  ledloc study    [--engine reference|device|both] [--grids ...] [--rhos ...] [--out DIR] [--jobs N]
-                                                  the paper's simulation study: CSV and plots
+  ledloc study    [--engine reference|device|both] [--grids ...] [--rhos ...] [--out DIR]
+                  [--jobs N | --scheduler tcp://HOST:PORT]  the paper's simulation study: CSV and plots
+  ledloc sweep    PLAN.toml [--out DIR] [--jobs N | --scheduler ...]
+                                                  a grid of board parameters x poses x fault plans
   ledloc check-board FILE [--json]                static and emulated checks of a board revision
   ledloc tag IMAGE --role R [--board REV] [--output FILE]
                                                   add the bench's .mmcu tags to an ELF built elsewhere
-  ledloc compare-boards A B [--poses N] [--strategy S] [--json]  two revisions side by side, a verdict
+  ledloc compare-boards A B [--poses N] [--strategy S] [--json] [--jobs N | --scheduler ...]
+                                                  two revisions side by side, with a verdict
   ledloc bench    [--board REV] [--runs N] [--fixes N] [--json] [--out FILE]
                                                   the benchmarks (emulator MHz, fixes per second)
   ledloc identify [--board REV] [--port DEVICE]   ask the scanner who it is (emulated unless --port)
@@ -24,6 +27,9 @@
 localize, trace, identify and emulate take --image ROLE=FILE (repeatable): any ELF or Intel HEX file
 for the board's MCU in the scanner or robot slot instead of the project's build, ROLE=none for a
 bench without that board (docs/own-firmware.md).
+
+The multi-fix commands (study, compare-boards, sweep) run on Dask (ledloc.runs.sweep): a LocalCluster
+of --jobs worker processes (default: every core), or the cluster of --scheduler (docs/sweeps.md).
 
 Exit statuses, the same for every command (a failure prints one line naming its reason on stderr):
   0  ok;
@@ -66,6 +72,7 @@ from ledloc.runs.bringup import BOOT_TIME_S, NO_IMAGE, bench_images, emulated_be
 
 if TYPE_CHECKING:
     from ledloc.faults.plan import FaultPlan
+    from ledloc.runs.sweep import Sweep
 
 OK = 0
 FAILED = 1           # the checked thing failed (no fix, a violation, a regression)
@@ -135,6 +142,25 @@ def bench_images_of(args: argparse.Namespace, board: Board) -> dict[str, Path]:
         return bench_images(board, overrides)
     except BenchError as exc:  # a slot the board has not, or every slot emptied: the options are wrong
         raise CliError(str(exc)) from None
+
+
+@contextmanager
+def sweep_session(args: argparse.Namespace, label: str) -> Iterator[Sweep]:
+    """The sweep engine the multi-fix commands run on: --scheduler's cluster, else a LocalCluster of
+    --jobs workers; its failures (no scheduler, a refused worker) as one line."""
+    from distributed import KilledWorker
+
+    from ledloc.runs.kit import KitError
+    from ledloc.runs.sweep import Sweep, SweepError
+
+    try:
+        with Sweep(args.scheduler, args.jobs or None, label,
+                   progress=False if getattr(args, "quiet", False) else None) as sweep:
+            yield sweep
+    except (SweepError, KitError) as exc:  # no scheduler, or a worker that cannot run this ledloc
+        raise CliError(str(exc), ENVIRONMENT) from None
+    except KilledWorker as exc:
+        raise CliError(f"every worker that ran a task died ({exc}): see the workers' logs", FAILED) from None
 
 
 def where(args: argparse.Namespace, board: Board) -> str:
@@ -354,10 +380,11 @@ def cmd_study(args: argparse.Namespace) -> int:
     plan = Plan(board=args.board, engines=engines, grids=_numbers(args.grids, int, "--grids"),
                 rhos=_numbers(args.rhos, float, "--rhos"), poses=args.poses,
                 device_rhos=_numbers(args.device_rhos, float, "--device-rhos"),
-                device_poses=args.device_poses, jobs=args.jobs or os.cpu_count() or 1, seed=args.seed)
+                device_poses=args.device_poses, seed=args.seed)
     board = load_board(args.board)
     try:
-        rows = run_study(plan, show_progress=not (args.quiet or args.json) and sys.stderr.isatty())
+        with sweep_session(args, "study") as sweep:
+            rows = run_study(plan, sweep)
     except ValueError as exc:
         raise CliError(str(exc)) from None
     args.out.mkdir(parents=True, exist_ok=True)
@@ -414,8 +441,8 @@ def cmd_compare_boards(args: argparse.Namespace) -> int:
     if args.poses < 2:
         raise CliError(f"--poses wants at least 2, got {args.poses}")
     try:
-        rows = compare(args.a, args.b, args.strategy, args.estimator, args.poses, args.seed,
-                       args.jobs or os.cpu_count() or 1)
+        with sweep_session(args, "compare-boards") as sweep:
+            rows = compare(args.a, args.b, args.strategy, args.estimator, args.poses, args.seed, sweep)
     except IncomparableBoards as exc:
         raise CliError(str(exc)) from None
     a, b = load_board(args.a).revision, load_board(args.b).revision
@@ -428,6 +455,20 @@ def cmd_compare_boards(args: argparse.Namespace) -> int:
         print(report(rows, a, b))
     if regressions:
         raise CliError(f"{args.b} regresses against {args.a} on {', '.join(regressions)}", FAILED)
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from ledloc.commands.sweep import SweepPlan, SweepPlanError, report, run
+
+    try:
+        plan = SweepPlan.load(args.plan)
+        with sweep_session(args, "sweep") as sweep:
+            points, outcomes = run(plan, sweep, args.out)
+    except SweepPlanError as exc:
+        raise CliError(str(exc), USAGE) from None
+    print(report(points, outcomes))
+    print(f"\nwrote {args.out / 'sweep.csv'}, {args.out / 'summary.json'}")
     return 0
 
 
@@ -624,6 +665,15 @@ def fix_options(p: argparse.ArgumentParser, pose: bool = True, strategy: bool = 
                        help="estimator (default: rigid-fit; circle3 with --strategy paper, the paper's own)")
 
 
+def sweep_options(p: argparse.ArgumentParser) -> None:
+    """Where a multi-fix command's tasks run."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=int, default=0,
+                       help="worker processes of the local cluster (default: every core)")
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="a Dask scheduler to run the tasks on its workers instead (docs/sweeps.md)")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ledloc", description=__doc__.split("\n\n")[0],
                                      epilog=EXIT_STATUSES)
@@ -700,7 +750,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--device-rhos", default="0.5,0.75,1.0",
                    help="device sensing ranges (default 0.5,0.75,1.0)")
     p.add_argument("--device-poses", type=int, default=50, help="device poses per range (default 50)")
-    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: every core)")
+    sweep_options(p)
     p.add_argument("--seed", type=int, default=1, help="pose seed (default 1)")
     p.add_argument("--out", type=Path, default=Path("build/study"),
                    help="output folder (default build/study)")
@@ -726,9 +776,17 @@ def _parser() -> argparse.ArgumentParser:
     fix_options(p, pose=False)
     p.add_argument("--poses", type=int, default=50, help="seeded poses (default 50)")
     p.add_argument("--seed", type=int, default=1, help="pose seed (default 1)")
-    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: every core)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
+    sweep_options(p)
     p.set_defaults(func=cmd_compare_boards)
+
+    p = sub.add_parser("sweep", help="a grid of board-file parameters x seeded poses x fault plans")
+    p.add_argument("plan", type=Path, help="the sweep plan (TOML, docs/sweeps.md)")
+    p.add_argument("--out", type=Path, default=Path("build/sweep"),
+                   help="output folder: sweep.csv and summary.json (default build/sweep)")
+    sweep_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("bench", help="the benchmarks: emulator MHz vs plain simavr, fixes per second")
     p.add_argument("--board", default="rev-a", help="board revision or board file (default rev-a)")

@@ -19,8 +19,8 @@ from . import capi as emu
 if TYPE_CHECKING:
     from ledloc.emu.bench import Bench
 
-MAX_ADDRESS = firmware.define("emulator/parts/air_packet.h", "AIR_MAX_ADDRESS")
-MAX_PAYLOAD = firmware.define("emulator/parts/air_packet.h", "AIR_MAX_PAYLOAD")
+MAX_ADDRESS: int = firmware.facts()["air_max_address"]  # air_packet.h
+MAX_PAYLOAD: int = firmware.facts()["air_max_payload"]
 DROPPED, CORRUPTED, DELAYED, MUTED, BURST = 1, 2, 4, 8, 16  # enum lle_air_fate
 
 

@@ -36,8 +36,8 @@ class RunHooks(Protocol):
     def before_run(self) -> None: ...
     def after_run(self) -> None: ...
 
-MATRIX_BITMAP_BYTES = firmware.define("emulator/parts/matrix.h", "MATRIX_BITMAP_BYTES")  # a bit per LED
-DEFAULT_UART_BAUD = firmware.define("emulator/src/uart_bridge.c", "UART_DEFAULT_BAUD")  # the host line's
+MATRIX_BITMAP_BYTES: int = firmware.facts()["matrix_bitmap_bytes"]  # a bit per LED (matrix.h)
+DEFAULT_UART_BAUD: int = firmware.facts()["uart_default_baud"]  # the host line's (uart_bridge.c)
 
 
 class BenchError(RuntimeError):
