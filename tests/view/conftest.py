@@ -39,7 +39,7 @@ def localize_json(board: Board, *args: str) -> dict:
     """What `ledloc localize --json` reports on a fresh emulated bench with the view's seed."""
     run = subprocess.run([*LEDLOC, "localize", "--json", "--seed", str(SEED), *board_arg(board), *args],
                          capture_output=True, text=True, timeout=120, cwd=REPO_ROOT)
-    assert run.returncode in (0, 2), f"ledloc localize failed: {run.stderr}"
+    assert run.returncode in (0, 1), f"ledloc localize failed: {run.stderr}"  # 1: no fix
     return json.loads(run.stdout)
 
 
