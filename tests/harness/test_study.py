@@ -16,12 +16,18 @@ from pathlib import Path
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
+from PIL import Image
 
-from ledloc.commands.study import ERROR, FULL, NEIGHBOURS, read_csv
+from ledloc.board.description import load_board
+from ledloc.commands.study import ERROR, FULL, NEIGHBOURS, PIPELINES, figures, read_csv
 from ledloc.paths import REPO_ROOT
 
 TIMEOUT_S = 300
 SIGMAS = 4  # deterministic seeds, but the figures are sampled: allow 4 standard errors
+GRIDS = (16, 32)
+# The paper's section 4 figures: file, figure number (Fig. 20 is on the largest floor run)
+PAPER_FIGURES = (("fig19_full_detection.png", 19), (f"fig20_neighbours_{max(GRIDS)}.png", 20),
+                 ("fig21_neighbours.png", 21), ("fig22_error.png", 22))
 
 
 def study(*args: str) -> subprocess.CompletedProcess[str]:
@@ -32,8 +38,8 @@ def study(*args: str) -> subprocess.CompletedProcess[str]:
 @pytest.fixture(scope="module")
 def reference_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("study")
-    done = study("--grids", "16,32", "--rhos", "0.35,0.5,1.0", "--poses", "300", "--jobs", "2",
-                 "--out", str(out))
+    done = study("--grids", ",".join(map(str, GRIDS)), "--rhos", "0.35,0.5,1.0", "--poses", "300",
+                 "--jobs", "2", "--out", str(out))
     assert done.returncode == 0, done.stderr
     return out
 
@@ -49,7 +55,7 @@ def test_sensing_figures_match_the_disk_geometry(reference_run: Path) -> None:
         if r.rho <= 0.5 and r.quantity == FULL and r.sensors == 1:
             p = math.pi * r.rho**2
             assert abs(r.value - p) <= SIGMAS * math.sqrt(p * (1 - p) / r.n), r
-    assert {r.grid for r in rows} == {16, 32} and {r.sensors for r in rows} == set(range(1, 17))
+    assert {r.grid for r in rows} == set(GRIDS) and {r.sensors for r in rows} == set(range(1, 17))
 
 
 def test_better_beats_paper_and_the_largest_triangle_beats_the_first_three(reference_run: Path) -> None:
@@ -74,6 +80,45 @@ def test_plots_have_their_curves(reference_run: Path, name: str, curves: int) ->
     assert sum(count > 20 for count in drawn) >= curves, drawn
 
 
+@pytest.mark.parametrize(("name", "number"), PAPER_FIGURES)
+def test_each_figure_says_which_of_the_papers_it_is(reference_run: Path, name: str, number: int) -> None:
+    """Title and caption are in the PNG's text chunks: the figure number, pitches related to mm and the
+    paper's "pixels", and on Fig. 22 every pipeline named and defined."""
+    text = Image.open(reference_run / name).text
+    assert text["Title"].startswith(f"Fig. {number}: "), text
+    caption = text["Description"]
+    assert "1 pitch = 20 mm" in caption and '"pixels"' in caption, caption  # rev-a's pitch (board file)
+    if number == 22:
+        assert all(f"{p}: " in caption for p in PIPELINES), caption
+
+
+def _overlaps(a, b) -> bool:  # noqa: ANN001 - two matplotlib Bbox
+    return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
+
+
+def test_figures_have_units_distinct_series_and_legends_outside_the_data(reference_run: Path) -> None:
+    board = load_board("rev-a")
+    pictures = figures(read_csv(reference_run / "study.csv"), board)
+    assert [p.name for p in pictures] == [name for name, _ in PAPER_FIGURES]
+    for picture in pictures:
+        fig = picture.figure
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        assert fig.get_suptitle() == picture.title
+        for ax in fig.axes:
+            for label in (ax.get_xlabel(), ax.get_ylabel()):
+                assert label.endswith(")") and "(" in label, (picture.name, label)  # "quantity (unit)"
+            styles = [(line.get_color(), line.get_marker(), line.get_linestyle()) for line in ax.get_lines()]
+            assert styles and len(set(styles)) == len(styles), (picture.name, styles)
+        legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+        assert len(legends) == 1, picture.name
+        box = legends[0].get_window_extent(renderer)
+        assert not any(_overlaps(box, ax.get_window_extent(renderer)) for ax in fig.axes), picture.name
+        labels = [t.get_text() for t in legends[0].get_texts()]
+        drawn = {line.get_label() for ax in fig.axes for line in ax.get_lines()}
+        assert set(labels) == drawn and len(labels) == len(drawn), picture.name  # every series, once
+
+
 @pytest.mark.emulator_only
 def test_device_engine_reports_beside_the_reference(tmp_path: Path) -> None:
     done = study("--engine", "device", "--device-rhos", "0.75", "--device-poses", "3", "--poses", "100",
@@ -84,7 +129,8 @@ def test_device_engine_reports_beside_the_reference(tmp_path: Path) -> None:
     assert device and all(r.rho == 0.75 and r.grid == 16 for r in device)
     assert {r.n for r in device if r.quantity == FULL} == {3}
     assert "device vs reference" in done.stdout
-    assert (tmp_path / "device_vs_reference.png").read_bytes()[:4] == b"\x89PNG"
+    title = Image.open(tmp_path / "device_vs_reference.png").text["Title"]
+    assert title.startswith("Device against reference"), title
 
 
 @pytest.mark.parametrize(("args", "named"), [(["--grids", "16,x"], "--grids"), (["--rhos", "0,1"], "--rhos"),

@@ -1,5 +1,7 @@
 """The `ledloc` command.
 
+::
+
   ledloc localize [--board REV] [--pose X,Y,HEADING | --random N] [--strategy S] [--estimator E]
                   [--verify] [--faults PLAN] [--json] [--png FILE] [--port DEVICE]
                                                   the main job: fix the robot's pose, report it
@@ -31,7 +33,8 @@ bench without that board (docs/own-firmware.md).
 The multi-fix commands (study, compare-boards, sweep) run on Dask (ledloc.runs.sweep): a LocalCluster
 of --jobs worker processes (default: every core), or the cluster of --scheduler (docs/sweeps.md).
 
-Exit statuses, the same for every command (a failure prints one line naming its reason on stderr):
+Exit statuses, the same for every command (a failure prints one line naming its reason on stderr)::
+
   0  ok;
   1  the checked thing failed: no fix (the report says why), a board-file violation, a regression,
      a run's fail text or timeout, a crashed board or a scanner that does not answer;
@@ -389,7 +392,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(rows, args.out / "study.csv")
-    pictures = plot(rows, args.out, board.robot.sensor_count)
+    pictures = plot(rows, args.out, board)
     if args.json:
         from dataclasses import asdict
 

@@ -14,6 +14,7 @@ docs/geometry.md), poses with the ring inside the LED span and uniform heading:
   A pose without a fix does not enter the mean; the fraction localized is reported beside it.
 
 Two engines:
+
 - ``reference``: the ideal disk model (ledloc.reference), fast, every grid;
 - ``device``: the real firmware under the emulator on the board (16 x 16), for a sample of poses;
   its sensing range is set by the LDRs' height (ledloc.emu.light), found so that the board's optics give
@@ -21,8 +22,10 @@ Two engines:
   reference engine's value on the same grid at the same rho.
 
 Outputs (in --out): ``study.csv`` (one row per engine, grid, rho, LDRs, pipeline and quantity: value,
-sample size, 95 % interval) and ``fig19_full_detection.png``, ``fig21_neighbours.png``,
-``fig22_error.png``, and with the device engine ``device_vs_reference.png``.
+sample size, 95 % interval) and ``fig19_full_detection.png``, ``fig20_neighbours_<G>.png`` (G: 64,
+or the largest grid run), ``fig21_neighbours.png``, ``fig22_error.png``, and with the device engine
+``device_vs_reference.png``; each titled with the paper's figure number and captioned (also in the
+PNG's Title and Description text chunks).
 """
 
 from __future__ import annotations
@@ -345,76 +348,227 @@ def summary(rows: Sequence[Row], sensors: int) -> str:
 
 # ------------------------------------------------------------------------------------ plots
 
+# Names of the pipelines as the figures and the CSV give them (README "ledloc study" too).
+PIPELINE_NAMES = {
+    "paper-literal": "the paper's search, the first LED it finds per LDR, eqs. 2-4 on the first three "
+                     "points (2-point otherwise)",
+    "paper": "the same search, the lowest-index LED per LDR, the largest-area triple (LOC paper circle3)",
+    "better": "Gray codes with complements decoded per LDR, rigid fit of the sensor ring",
+}
+SERIES_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+PIPELINE_STYLES = {"paper-literal": (":", "v"), "paper": ("--", "s"), "better": ("-", "o")}
+PANEL_LETTERS = "abcdefgh"
+FIG20_GRID = 64  # the paper's Fig. 20 is on the 64 x 64 floor; the largest grid run stands in for it
+FIG20_PANELS = 4  # and shows four sensing ranges (its "8, 12, 16 and 20 pixels")
+CAPTION_WIDTH = 120
+PERCENT = 100.0
 
-def plot(rows: Sequence[Row], out: Path, board_sensors: int) -> list[Path]:
+
+@dataclass
+class Picture:
+    """One study figure: the file it is saved to, its title (with the paper's figure number) and
+    caption, both also written into the PNG's text chunks (Title, Description)."""
+
+    name: str
+    figure: object  # matplotlib.figure.Figure
+    title: str
+    caption: str
+
+
+def _range_note(board: Board) -> str:
+    return (f"Sensing range rho and positions in LED pitches (the LED spacing: 1 pitch = "
+            f"{board.matrix.pitch_mm:g} mm on {board.revision}); the paper's \"pixels\" are not defined "
+            "there and are read as pitches. Disk model (ledloc.reference), robot of "
+            f"{board.revision}'s ring radius, poses with the ring on the floor, uniform heading.")
+
+
+def _pipelines_note(pipelines: Iterable[str]) -> str:
+    return "Pipelines: " + "; ".join(f"{p}: {PIPELINE_NAMES[p]}" for p in pipelines) + "."
+
+
+def _finish(fig, title: str, caption: str) -> None:  # noqa: ANN001
+    """The title on top, one legend right of the last panel (outside the data: each series once, as
+    the panels name it), the caption below."""
+    import textwrap
+
+    fig.suptitle(title, fontsize=11)
+    entries: dict[str, object] = {}
+    for ax in fig.axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            entries.setdefault(label, handle)
+    if entries:
+        fig.axes[-1].legend(list(entries.values()), list(entries), loc="upper left",
+                            bbox_to_anchor=(1.03, 1.0), borderaxespad=0.0, fontsize=8, frameon=False)
+    fig.text(0.0, -0.01, textwrap.fill(caption, CAPTION_WIDTH), ha="left", va="top", fontsize=7)
+
+
+def _marker(i: int) -> str:
+    return SERIES_MARKERS[i % len(SERIES_MARKERS)]
+
+
+def _rho_mm_axis(ax, board: Board) -> None:  # noqa: ANN001
+    pitch = board.matrix.pitch_mm
+    top = ax.secondary_xaxis("top", functions=(lambda p: p * pitch, lambda mm: mm / pitch))
+    top.set_xlabel(f"sensing range rho (mm, {board.revision})")
+
+
+def _fig19(ref: Sequence[Row], board: Board) -> Picture:
+    import matplotlib.pyplot as plt
+
+    grids = sorted({r.grid for r in ref})
+    rhos = sorted({r.rho for r in ref})
+    fig, axes = plt.subplots(1, len(grids), figsize=(4.2 * len(grids), 3.8), squeeze=False,
+                             layout="constrained")
+    for ax, g, letter in zip(axes[0], grids, PANEL_LETTERS, strict=False):
+        for i, rho in enumerate(rhos):
+            pts = sorted((r.sensors, PERCENT * r.value) for r in ref if r.grid == g and r.rho == rho
+                         and r.quantity == FULL)
+            if pts:
+                ax.plot(*zip(*pts, strict=True), color=f"C{i}", marker=_marker(i),
+                        markersize=4, label=f"rho {rho:g} pitch")
+        ax.set_title(f"({letter}) {g}x{g} LED floor", fontsize=9)
+        ax.set_xlabel("LDRs on the robot (count)")
+        ax.set_ylabel("poses with every LDR detecting (%)")
+        ax.set_ylim(-2, 102)
+    title = "Fig. 19: full detection against the number of LDRs, for several sensing ranges"
+    caption = ("Share of random poses in which every LDR sees at least one LED (the paper's \"full sensing "
+               "range\"), against the LDRs on the ring, one panel per floor size. " + _range_note(board))
+    _finish(fig, title, caption)
+    return Picture("fig19_full_detection.png", fig, title, caption)
+
+
+def _fig20(ref: Sequence[Row], board: Board) -> Picture:
+    import matplotlib.pyplot as plt
+
+    grids = sorted({r.grid for r in ref})
+    grid = FIG20_GRID if FIG20_GRID in grids else grids[-1]
+    rhos = sorted({r.rho for r in ref if r.grid == grid})
+    picks = sorted({rhos[round(i * (len(rhos) - 1) / max(1, FIG20_PANELS - 1))]
+                    for i in range(min(FIG20_PANELS, len(rhos)))})
+    fig, axes = plt.subplots(1, len(picks), figsize=(3.6 * len(picks), 3.6), squeeze=False,
+                             layout="constrained")
+    for i, (ax, rho, letter) in enumerate(zip(axes[0], picks, PANEL_LETTERS, strict=False)):
+        # The robot's LDRs together see N times the per-LDR mean: the mean is over every LDR of every pose.
+        pts = sorted((r.sensors, r.sensors * r.value) for r in ref if r.grid == grid and r.rho == rho
+                     and r.quantity == NEIGHBOURS)
+        ax.plot(*zip(*pts, strict=True), color=f"C{i}", marker=_marker(i),
+                markersize=4, label=f"rho {rho:g} pitch ({rho * board.matrix.pitch_mm:g} mm)")
+        ax.set_title(f"({letter}) sensing range {rho:g} pitch", fontsize=9)
+        ax.set_xlabel("LDRs on the robot (count)")
+        ax.set_ylabel("LEDs detected, all LDRs (LEDs, mean)")
+    title = f"Fig. 20: LEDs the robot's LDRs detect on the {grid}x{grid} floor, four sensing ranges"
+    caption = ("Mean number of LEDs detected by the robot's LDRs together (each LDR's count summed; an LED "
+               "two LDRs see counts twice), against the LDRs on the ring; the paper's panels are 8, 12, 16 "
+               "and 20 \"pixels\", these the four of the run's ranges spread across it. "
+               + _range_note(board))
+    _finish(fig, title, caption)
+    return Picture(f"fig20_neighbours_{grid}.png", fig, title, caption)
+
+
+def _fig21(ref: Sequence[Row], board: Board) -> Picture:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
+    for i, g in enumerate(sorted({r.grid for r in ref})):
+        pts = sorted((r.rho, r.value) for r in ref
+                     if r.grid == g and r.sensors == board.robot.sensor_count and r.quantity == NEIGHBOURS)
+        # The per-LDR count does not depend on the floor's size (the ring stays on the floor), so the
+        # curves coincide: each its own marker, size and dash so that every one stays visible.
+        ax.plot(*zip(*pts, strict=True), color=f"C{i}", marker=_marker(i),
+                markersize=9 - 1.5 * i, linestyle=("-", "--", "-.", ":")[i % 4], fillstyle="none",
+                label=f"{g}x{g} LED floor")
+    ax.set_xlabel("sensing range rho (pitch)")
+    ax.set_ylabel("LEDs detected per LDR (LEDs, mean)")
+    _rho_mm_axis(ax, board)
+    title = "Fig. 21: LEDs detected per LDR against the sensing range, for each floor size"
+    caption = (f"Mean number of LEDs one LDR sees, robot with {board.robot.sensor_count} LDRs; the curves "
+               "coincide because the count depends on rho alone. " + _range_note(board))
+    _finish(fig, title, caption)
+    return Picture("fig21_neighbours.png", fig, title, caption)
+
+
+def _fig22(ref: Sequence[Row], board: Board) -> Picture:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), layout="constrained")
+    pipelines = [p for p in PIPELINES if any(r.pipeline == p for r in ref)]
+    for i, g in enumerate(sorted({r.grid for r in ref})):
+        for pipeline in pipelines:
+            pts = sorted((r.rho, r.value) for r in ref
+                         if r.grid == g and r.pipeline == pipeline and r.quantity == ERROR)
+            style, marker = PIPELINE_STYLES[pipeline]
+            ax.plot(*zip(*pts, strict=True), linestyle=style, marker=marker, color=f"C{i}", markersize=4,
+                    label=f"{g}x{g}, {pipeline}")
+    ax.set_xlabel("sensing range rho (pitch)")
+    ax.set_ylabel("mean position error (pitch)")
+    _rho_mm_axis(ax, board)
+    title = "Fig. 22: mean localization error against the sensing range, per floor size and pipeline"
+    caption = (f"Mean distance of the estimated centre from the true one over the poses localized, robot "
+               f"with {board.robot.sensor_count} LDRs; colour: floor size, line and marker: pipeline. "
+               + _pipelines_note(pipelines) + " " + _range_note(board))
+    _finish(fig, title, caption)
+    return Picture("fig22_error.png", fig, title, caption)
+
+
+DEVICE_QUANTITIES = {FULL: ("poses with every LDR detecting (%)", PERCENT, "Fig. 19"),
+                     NEIGHBOURS: ("LEDs detected per LDR (LEDs, mean)", 1.0, "Fig. 21"),
+                     ERROR: ("mean position error (pitch)", 1.0, "Fig. 22"),
+                     LOCALIZED: ("poses localized (%)", PERCENT, "Fig. 22")}
+
+
+def _device(pairs: Sequence[tuple[Row, Row, bool]], board: Board) -> Picture:
+    import matplotlib.pyplot as plt
+
+    quantities = sorted({(d.quantity, d.pipeline) for d, _, _ in pairs})
+    fig, axes = plt.subplots(1, len(quantities), figsize=(3.6 * len(quantities), 3.6), squeeze=False,
+                             layout="constrained")
+    for ax, (quantity, pipeline), letter in zip(axes[0], quantities, PANEL_LETTERS * 2, strict=False):
+        label, scale, paper_fig = DEVICE_QUANTITIES[quantity]
+        sel = sorted((p for p in pairs if (p[0].quantity, p[0].pipeline) == (quantity, pipeline)),
+                     key=lambda p: p[0].rho)
+        rho = [d.rho for d, _, _ in sel]
+        ax.errorbar(rho, [scale * d.value for d, _, _ in sel],
+                    yerr=[[scale * max(0.0, d.value - d.ci_low) for d, _, _ in sel],
+                          [scale * max(0.0, d.ci_high - d.value) for d, _, _ in sel]],
+                    fmt="o", color="C0", capsize=3, label="device: the firmware on the emulator (95 % CI)")
+        ax.plot(rho, [scale * r.value for _, r, _ in sel], "s--", color="C1", label="reference: disk model")
+        ax.set_title(f"({letter}) {paper_fig}: {quantity}{', ' + pipeline if pipeline else ''}", fontsize=8)
+        ax.set_xlabel("sensing range rho (pitch)")
+        ax.set_ylabel(label)
+    grid = pairs[0][0].grid
+    title = (f"Device against reference on {board.revision}'s {grid}x{grid} floor "
+             "(the quantities of Figs. 19, 21, 22)")
+    caption = ("Each figure of the device engine (the real firmware under the emulator, its range set by "
+               "the LDR height) with its 95 % interval, beside the reference engine's value at the same "
+               "range. " + _pipelines_note(sorted({d.pipeline for d, _, _ in pairs} - {""})) + " "
+               + _range_note(board))
+    _finish(fig, title, caption)
+    return Picture("device_vs_reference.png", fig, title, caption)
+
+
+def figures(rows: Sequence[Row], board: Board) -> list[Picture]:
+    """The study's figures: Figs. 19-22 from the reference engine's rows, and the device against the
+    reference when the device engine ran."""
     import matplotlib
 
     matplotlib.use("Agg")
+    ref = [r for r in rows if r.engine == "reference"]
+    pictures = [_fig19(ref, board), _fig20(ref, board), _fig21(ref, board), _fig22(ref, board)] if ref else []
+    pairs = comparisons(rows)
+    if pairs:
+        pictures.append(_device(pairs, board))
+    return pictures
+
+
+def plot(rows: Sequence[Row], out: Path, board: Board) -> list[Path]:
+    """Save `figures` as PNG files in out, each with its title and caption in the file's text chunks."""
     import matplotlib.pyplot as plt
 
     written = []
-    ref = [r for r in rows if r.engine == "reference"]
-    grids = sorted({r.grid for r in ref})
-    if ref:
-        fig, axes = plt.subplots(1, len(grids), figsize=(4.5 * len(grids), 4), squeeze=False)
-        for ax, g in zip(axes[0], grids, strict=True):
-            for rho in sorted({r.rho for r in ref if r.grid == g}):
-                pts = sorted((r.sensors, r.value) for r in ref
-                             if r.grid == g and r.rho == rho and r.quantity == FULL)
-                if len(pts) > 1:
-                    ax.plot(*zip(*pts, strict=True), marker="o", markersize=3, label=f"rho {rho:g}")
-            ax.set_title(f"{g}x{g}")
-            ax.set_xlabel("LDRs on the robot")
-            ax.set_ylabel("poses with every LDR detecting")
-            ax.set_ylim(-0.02, 1.02)
-            ax.legend(fontsize=7)
-        written.append(_save(fig, out / "fig19_full_detection.png"))
-
-        fig, ax = plt.subplots(figsize=(6, 4))
-        for g in grids:
-            pts = sorted((r.rho, r.value) for r in ref
-                         if r.grid == g and r.sensors == board_sensors and r.quantity == NEIGHBOURS)
-            ax.plot(*zip(*pts, strict=True), marker="o", label=f"{g}x{g}")
-        ax.set_xlabel("sensing range rho (pitch)")
-        ax.set_ylabel("mean LEDs detected per LDR")
-        ax.legend()
-        written.append(_save(fig, out / "fig21_neighbours.png"))
-
-        fig, ax = plt.subplots(figsize=(6, 4))
-        for g in grids:
-            for pipeline, style in (("paper-literal", ":"), ("paper", "--"), ("better", "-")):
-                pts = sorted((r.rho, r.value) for r in ref
-                             if r.grid == g and r.pipeline == pipeline and r.quantity == ERROR)
-                ax.plot(*zip(*pts, strict=True), style, marker="o", label=f"{g}x{g} {pipeline}")
-        ax.set_xlabel("sensing range rho (pitch)")
-        ax.set_ylabel("mean position error (pitch)")
-        ax.legend(fontsize=7, ncol=2)
-        written.append(_save(fig, out / "fig22_error.png"))
-
-    pairs = comparisons(rows)
-    if pairs:
-        quantities = sorted({(d.quantity, d.pipeline) for d, _, _ in pairs})
-        fig, axes = plt.subplots(1, len(quantities), figsize=(4 * len(quantities), 3.6), squeeze=False)
-        for ax, (quantity, pipeline) in zip(axes[0], quantities, strict=True):
-            sel = sorted((p for p in pairs if (p[0].quantity, p[0].pipeline) == (quantity, pipeline)),
-                         key=lambda p: p[0].rho)
-            rho = [d.rho for d, _, _ in sel]
-            ax.errorbar(rho, [d.value for d, _, _ in sel],
-                        yerr=[[max(0.0, d.value - d.ci_low) for d, _, _ in sel],
-                              [max(0.0, d.ci_high - d.value) for d, _, _ in sel]],
-                        fmt="o", capsize=3, label="device (95 % CI)")
-            ax.plot(rho, [r.value for _, r, _ in sel], "s--", label="reference")
-            ax.set_title(f"{quantity} {pipeline}".strip(), fontsize=9)
-            ax.set_xlabel("rho (pitch)")
-            ax.legend(fontsize=7)
-        written.append(_save(fig, out / "device_vs_reference.png"))
+    for picture in figures(rows, board):
+        path = out / picture.name
+        picture.figure.savefig(path, dpi=90, bbox_inches="tight",
+                               metadata={"Title": picture.title, "Description": picture.caption})
+        plt.close(picture.figure)
+        written.append(path)
     return written
-
-
-def _save(fig, path: Path) -> Path:  # noqa: ANN001
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    return path

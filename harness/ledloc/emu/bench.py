@@ -159,6 +159,8 @@ class Bench:
 
     # -- lifecycle -------------------------------------------------------------------------------
     def close(self) -> None:
+        """Free the bench (its boards, parts and ptys), first recording the stacks' high-water marks.
+        Closing twice is harmless."""
         if self._handle:
             self._record_stack_peaks()
             self._lib.lle_bench_free(self._handle)
@@ -182,6 +184,8 @@ class Bench:
 
     @staticmethod
     def by_id(bench_id: int) -> Bench:
+        """The live bench of this process with this id (``bench.id``, the channel of
+        ``can.Bus(interface="ledloc")``)."""
         try:
             return _BENCHES[bench_id]
         except KeyError:
@@ -228,6 +232,7 @@ class Bench:
         return self._check(self._lib.lle_board_stack_peak(self._h, self.index(board), static_end))
 
     def index(self, board: str) -> int:
+        """The board's index on the bench ("scanner", "robot"); BenchError naming the boards there."""
         try:
             return self.boards[board]
         except KeyError:
@@ -255,14 +260,17 @@ class Bench:
     # -- time ------------------------------------------------------------------------------------
     @property
     def now_ns(self) -> int:
+        """Simulated time since the bench started, ns (the bench's one clock)."""
         return self._lib.lle_bench_now_ns(self._h)
 
     @property
     def now(self) -> float:
+        """Simulated time since the bench started, s."""
         return self.now_ns / NS_PER_S
 
     @property
     def quantum_ns(self) -> int:
+        """The most any board may run ahead of another, ns."""
         return self._lib.lle_bench_quantum_ns(self._h)
 
     def set_quantum_ns(self, quantum_ns: int) -> None:
@@ -270,6 +278,7 @@ class Bench:
         self._check(self._lib.lle_bench_set_quantum_ns(self._h, quantum_ns))
 
     def set_batch_cycles(self, cycles: int) -> None:
+        """simavr's instruction batching (run_cycle_limit) for every board; 1 turns it off."""
         self._check(self._lib.lle_bench_set_batch_cycles(self._h, cycles))
 
     # -- timed actions: every run stops at each one's instant, which then runs ------------------
@@ -311,6 +320,7 @@ class Bench:
                 hooks.after_run()
 
     def run_until_ns(self, t_ns: int) -> None:
+        """Run every board until simulated time t_ns (timed actions act at their instants on the way)."""
         next_end = self._segments(t_ns)
         while (end := next_end()) is not None:
             self._around_run(lambda end=end: self._lib.lle_bench_run_until(self._h, end))
@@ -320,12 +330,15 @@ class Bench:
         self.run_until_ns(self.now_ns + to_ns(seconds))
 
     def board_now_ns(self, board: str) -> int:
+        """The board's own simulated time, ns (within a quantum of `now_ns`)."""
         return self._lib.lle_board_now_ns(self._h, self.index(board))
 
     def cycles(self, board: str) -> int:
+        """CPU cycles the board has run, sleep included."""
         return self._lib.lle_board_cycles(self._h, self.index(board))
 
     def sleep_cycles(self, board: str) -> int:
+        """CPU cycles the board has spent asleep (SLEEP)."""
         return self._lib.lle_board_sleep_cycles(self._h, self.index(board))
 
     def slices(self, board: str) -> int:
@@ -337,9 +350,11 @@ class Bench:
         return self._lib.lle_board_steps(self._h, self.index(board))
 
     def frequency(self, board: str) -> int:
+        """The board's CPU clock, Hz (its image's F_CPU)."""
         return self._lib.lle_board_frequency(self._h, self.index(board))
 
     def pc(self, board: str) -> int:
+        """The board's program counter, a byte address."""
         return self._lib.lle_board_pc(self._h, self.index(board))
 
     def pin(self, board: str, pin: str) -> int:
@@ -365,11 +380,13 @@ class Bench:
 
     # -- UART ------------------------------------------------------------------------------------
     def uart_write(self, board: str, data: bytes) -> None:
+        """Queue bytes from the host; they enter the board's receiver as the bench runs."""
         self._check(self._lib.lle_uart_write(self._h, self.index(board), data, len(data)))
         for tap in self.uart_taps:
             tap(board, "to-board", data)
 
     def uart_read(self, board: str, max_bytes: int = 1 << 16) -> bytes:
+        """The bytes (at most max_bytes) the board has sent and the host has not read; it does not run."""
         buf = ctypes.create_string_buffer(max_bytes)
         n = self._lib.lle_uart_read(self._h, self.index(board), buf, max_bytes)
         if n:
@@ -387,12 +404,15 @@ class Bench:
         return out
 
     def uart_available(self, board: str) -> int:
+        """How many bytes from the board wait for the host."""
         return self._lib.lle_uart_available(self._h, self.index(board))
 
     def uart_host_pending(self, board: str) -> int:
+        """How many host bytes the board's receiver has not yet accepted."""
         return self._lib.lle_uart_host_pending(self._h, self.index(board))
 
     def uart_discard_host_pending(self, board: str) -> None:
+        """Drop the host bytes the board's receiver has not yet accepted."""
         self._lib.lle_uart_discard_host_pending(self._h, self.index(board))
 
     def set_uart_line(self, board: str, baud: int, bytesize: int = 8, parity: str = "N") -> None:
@@ -429,6 +449,7 @@ class Bench:
         return self._check(self._lib.lle_gdb_attach(self._h, self.index(board), port))
 
     def pump_pty(self, board: str) -> int:
+        """Move bytes between the board's pty and its UART now; returns how many moved."""
         return self._lib.lle_uart_pump_pty(self._h, self.index(board))
 
     def run_paced(self, seconds: float) -> None:
@@ -442,6 +463,7 @@ class Bench:
                 self._h, d, ctypes.byref(wall), sim))
 
     def close_pty(self, board: str) -> None:
+        """Close the board's pty (a client attached to it sees it go)."""
         self._lib.lle_uart_close_pty(self._h, self.index(board))
 
     # -- links, watches, log ---------------------------------------------------------------------
@@ -464,6 +486,7 @@ class Bench:
         return self._check(self._lib.lle_watch_irq(self._h, ref.encode()))
 
     def watch_pin(self, board: str, pin: str) -> int:
+        """`watch` a board's pin by name ("PB0"); returns the watch id."""
         _split_pin(pin)
         return self.watch(f"{board}.{pin}")
 
@@ -494,15 +517,19 @@ class Bench:
         self._check(self._lib.lle_irq_connect(self._h, src.encode(), dst.encode()))
 
     def irq_raise(self, ref: str, value: int) -> None:
+        """Drive an IRQ ("latch0.OE", "scanner.PB0") to value now, as simavr's avr_raise_irq."""
         self._check(self._lib.lle_irq_raise(self._h, ref.encode(), value, 0))
 
     def irq_raise_floating(self, ref: str) -> None:
+        """Let an IRQ float (high impedance) now."""
         self._check(self._lib.lle_irq_raise(self._h, ref.encode(), 0, 1))
 
     def irq_value(self, ref: str) -> int:
+        """An IRQ's present value."""
         return self._check(self._lib.lle_irq_value(self._h, ref.encode()))
 
     def irq_floating(self, ref: str) -> bool:
+        """Whether an IRQ is floating (high impedance) now."""
         return bool(self._check(self._lib.lle_irq_floating(self._h, ref.encode())))
 
     def part_violations(self, part: str) -> int:

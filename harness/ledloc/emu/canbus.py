@@ -1,9 +1,10 @@
 """The bench's air as a python-can bus (interface "ledloc"), so python-can's loggers (ASC, BLF),
-Notifier and viewer record the radio traffic, and send() injects packets.
+Notifier and viewer record the radio traffic, and send() injects packets::
 
     bus = can.Bus(interface="ledloc", channel=bench.id)       # or AirBus(bench)
 
 Every packet that goes on the air becomes one CAN FD message when the bench has run past it:
+
 - timestamp: simulated seconds at the packet's last bit;
 - channel: the RF channel (2400 + n MHz);
 - arbitration_id (29-bit extended): bits 0..23 the first three address bytes (LSByte first, as in
@@ -13,6 +14,7 @@ Every packet that goes on the air becomes one CAN FD message when the bench has 
   every message has data (a zero-length one would read back from an ASC log as a remote frame) and
   python-can's readers take it back without a length mismatch;
 - error_state_indicator: the fault plan kept it from every receiver (dropped).
+
 send() maps a message back to a packet (its first data byte the payload length): the remaining
 address bytes are those of the bench's radio addresses (`addresses=`) that share the first three,
 so an injected ID with unknown low bytes makes a packet no radio of the bench accepts.

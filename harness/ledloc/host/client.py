@@ -184,12 +184,14 @@ class ScannerClient:
         raise ReplyTimeout(f"the scanner did not answer ID within {timeout:g} s (last: {last})")
 
     def require(self, text: str, timeout: float | None = None) -> Reply:
+        """`command`, raising CommandFailed unless the reply is OK."""
         reply = self.command(text, timeout)
         if not reply.ok:
             raise CommandFailed(reply)
         return reply
 
     def identify(self, timeout: float | None = None) -> Identity:
+        """The scanner's ID reply: firmware version, board revision and grid."""
         reply = self.require("ID", timeout)
         f = reply.fields
         try:

@@ -120,35 +120,65 @@ class Finding:
 
 @dataclass(frozen=True)
 class Fix:
-    """A whole LOC reply."""
+    """A whole LOC reply (docs/host-protocol.md "LOC"): the position in LED pitches (x along the
+    columns from LED (0, 0), y along the rows), each LDR's detection, the check frames' findings and
+    the device's timing. Without a fix (`ok` false) only `status`, `sensors`, `frames`, `findings`
+    and `terminal` are set."""
 
+    #: The search strategy the scanner ran (``paper``, ``gray``, ``raster``: the reply's ``strat``).
     strategy: str
+    #: The estimator (``circle3``, ``two-points``, ``rigid-fit``: ``est``).
     estimator: str
-    status: str  # "ok", or why there is no fix (estimate.h reasons, search-*, radio no-reply/dead)
+    #: ``"ok"``, or why there is no fix: an ``ERR NOFIX`` reason (``collinear``, ``too-few-sensors``,
+    #: ...), ``search-error``/``search-capped``, ``no-reply``/``dead`` (radio), ``stray-light`` ...
+    status: str
+    #: One `Sensor` per LDR (the ``SNS`` lines), in LDR order.
     sensors: tuple[Sensor, ...]
-    frames: tuple[Frame, ...]  # only with trace
+    #: The search's frames (``FRM`` lines): only when LOC was asked to TRACE.
+    frames: tuple[Frame, ...]
+    #: The robot's centre, pitches.
     x: float | None = None
+    #: The robot's centre, pitches.
     y: float | None = None
+    #: The heading in degrees [0, 360), counter-clockwise from +x; None for an estimator without
+    #: one (circle3).
     heading_deg: float | None = None
+    #: The estimator's residual, pitches (``res``).
     residual: float | None = None
+    #: The search's frames (not the check frames, not VERIFY's): ``frames``.
     frame_count: int | None = None
+    #: Radio retries over the whole LOC.
     retries: int | None = None
+    #: The fix's device time, µs (``t_us`` = `show_us` + `radio_us` + the arithmetic).
     scan_us: int | None = None
+    #: The frame hold, µs: how long each frame is shown before the LDRs are sampled.
     hold_us: int | None = None
+    #: The sum over frames of the wait for the refresh boundary plus the hold, µs.
     show_us: int | None = None
+    #: The sum of the sample exchanges over the radio, µs.
     radio_us: int | None = None
+    #: Bit k set: LDR k's point entered the estimate.
     used: int = 0
+    #: ``led`` (each LDR's point is its LED: the paper's pipeline) or ``centroid`` (of the LEDs it saw).
     point_rule: str | None = None
-    checks: tuple[int, ...] | None = None  # the LDRs' bits in the check frames: lit, dark[, sinks off]
-    faults: int = 0  # bit k: the check frames found LDR k untrustworthy (its point was not used)
+    #: The LDRs' bits in the check frames: the floor lit, the floor dark[, the sinks off].
+    checks: tuple[int, ...] | None = None
+    #: Bit k set: the check frames found LDR k untrustworthy (its point was not used).
+    faults: int = 0
+    #: What the check frames (and VERIFY) found, one `Finding` per ``FLT`` line.
     findings: tuple[Finding, ...] = ()
-    verify: tuple[int, int, int] | None = None  # VERIFY: LEDs tested, found dark, left untested
+    #: VERIFY only: LEDs tested, found dark, left untested.
+    verify: tuple[int, int, int] | None = None
+    #: VERIFY only: its device time, µs (not in `scan_us`).
     verify_us: int | None = None
-    recal: int = 0  # robot re-calibrations inside this LOC (scanner/recalibrate.h)
+    #: Robot re-calibrations inside this LOC (after a robot reset or risen light; at most 2).
+    recal: int = 0
+    #: The reply's terminal line (``OK LOC ...`` or ``ERR ...``) as received.
     terminal: str = ""
 
     @property
     def ok(self) -> bool:
+        """Whether the scanner gave a position."""
         return self.status == OK
 
 

@@ -299,7 +299,7 @@ def paper_printed_two_points(p1: Sequence[float], p2: Sequence[float], radius: f
 
 def rigid_fit(sensors: Sequence[int], points: Sequence[Sequence[float]] | np.ndarray, robot: Robot) -> Fix:
     """Least-squares rigid fit of the sensor ring to the detected points: the pose (centre t, heading
-    theta) minimising sum_k |rot(theta) q_k + t - p_k|^2, where q_k is sensor ``sensors[k]`` on the ring
+    theta) minimising ``sum_k |rot(theta) q_k + t - p_k|^2``, where q_k is sensor ``sensors[k]`` on the ring
     in the robot's frame and p_k = ``points[k]`` (its LED, or the centroid of the LEDs it saw).
 
     Kabsch / Umeyama in 2-D with the correspondences known by sensor index (no scale):

@@ -164,11 +164,11 @@ class Sweep:
         return list(kit.refs)
 
     def map(self, fn: Callable[..., Any], tasks: Iterable[tuple], label: str | None = None) -> list[Any]:
-        """fn(*args) for each args in tasks, on the workers; the results in the order of tasks."""
+        """``fn(*args)`` for each ``args`` in ``tasks``, on the workers, in the order of tasks."""
         return self.run(((fn, args) for args in tasks), label)
 
     def run(self, calls: Iterable[tuple[Callable[..., Any], tuple]], label: str | None = None) -> list[Any]:
-        """fn(*args) for each (fn, args), on the workers; the results in the order of calls."""
+        """``fn(*args)`` for each ``(fn, args)``, on the workers; the results in the order of calls."""
         calls = list(calls)
         if not calls:
             return []

@@ -1,5 +1,5 @@
 """The `dut` fixture's objects (pytest-embedded's convention): each board's UART with
-expect(pattern, timeout), in simulated time.
+expect(pattern, timeout), in simulated time::
 
     def test_id(dut):
         dut.scanner.write("ID\\n")

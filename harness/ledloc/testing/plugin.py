@@ -83,8 +83,17 @@ settings.register_profile("dev", deadline=None, print_blob=True,
 PROFILE_KEY = pytest.StashKey[str]()
 
 
+# The markers the plugin registers (name: what a test so marked needs).
+MARKERS = {
+    "emulator_only": "needs white-box access to the emulated bench (simulated pins, time, parts): skipped "
+                     "on a serial bench, saying what it needs; ``@pytest.mark.emulator_only(\"what\")`` "
+                     "names the need",
+}
+
+
 def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line("markers", "emulator_only: needs white-box access to the emulated bench")
+    for name, text in MARKERS.items():
+        config.addinivalue_line("markers", f"{name}: {text}")
     profile = config.getoption("hypothesis_profile", None)
     if not profile:
         profile = "ci" if os.environ.get("CI") else "dev"
@@ -136,6 +145,7 @@ class Settings:
 
 @pytest.fixture(scope="session")
 def ledloc_settings(pytestconfig: pytest.Config) -> Settings:
+    """The bench options as resolved (`resolve`): bench, port, board and bench seed."""
     return Settings(bench=resolve(pytestconfig, "bench"), port=resolve(pytestconfig, "port"),
                     board=resolve(pytestconfig, "board"), seed=int(resolve(pytestconfig, "bench_seed")))
 
@@ -169,6 +179,7 @@ def real_bench_lacks(item: pytest.Item) -> str:
 
 @pytest.fixture(scope="session")
 def board(ledloc_settings: Settings) -> Board:
+    """The board description (`--board`: a revision name or a board file), loaded and checked."""
     return load_board(ledloc_settings.board)
 
 
