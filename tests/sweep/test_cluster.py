@@ -90,18 +90,26 @@ class Cluster:
             time.sleep(0.1)
 
 
+def scheduler_address(scheduler_file: Path, log: Path) -> str:
+    """The address the scheduler writes to its file, once the file holds it whole (a real process's
+    start-up: waited for in wall time, bounded by START_TIMEOUT_S)."""
+    deadline = time.monotonic() + START_TIMEOUT_S
+    while True:
+        try:
+            return json.loads(scheduler_file.read_text())["address"]
+        except (OSError, ValueError, KeyError):  # not there yet, or still being written
+            assert time.monotonic() < deadline, \
+                f"no scheduler address in {START_TIMEOUT_S} s: {log.read_text()}"
+            time.sleep(0.2)
+
+
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Cluster]:
     c = Cluster(tmp_path_factory.mktemp("cluster"))
     try:
         c.start("scheduler", ["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
                               "--scheduler-file", str(c.folder / "scheduler.json")])
-        deadline = time.monotonic() + START_TIMEOUT_S
-        while not (c.folder / "scheduler.json").exists():
-            assert time.monotonic() < deadline, (c.folder / "scheduler.log").read_text()
-            time.sleep(0.2)
-        time.sleep(0.2)  # the file is written whole, but give the writer its close
-        c.address = json.loads((c.folder / "scheduler.json").read_text())["address"]
+        c.address = scheduler_address(c.folder / "scheduler.json", c.folder / "scheduler.log")
         for name in ("w1", "w2"):
             c.worker(name)
         c.wait_workers({"w1", "w2"})
