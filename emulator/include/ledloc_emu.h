@@ -102,6 +102,12 @@ int64_t lle_board_resets(const lle_bench_t *bench, int board);
  * .bss and .noinit: the ELF's __heap_start; the firmware uses no heap). A negative error. */
 int64_t lle_board_stack_peak(const lle_bench_t *bench, int board, uint32_t static_end);
 
+/* --- A board's EEPROM (non-volatile: kept over every reset and power cycle, emulator/src/eeprom.c) --- */
+/* Copy len bytes of the board's EEPROM from offset; a negative error outside E2END. */
+int lle_eeprom_read(lle_bench_t *bench, int board, uint32_t offset, uint8_t *data, size_t len);
+/* Write them, as a programmer would (not while the bench runs). */
+int lle_eeprom_write(lle_bench_t *bench, int board, uint32_t offset, const uint8_t *data, size_t len);
+
 /* --- UART0 of a board, bridged to the host -------------------------------------------------- */
 /* The host line's baud rate (the default is 115200): host bytes arrive one character time apart. */
 int lle_uart_set_baud(lle_bench_t *bench, int board, uint32_t baud);

@@ -3,47 +3,39 @@
 #include "radio_proto.h"
 
 #include "progmem.h"
+#include "siphash.h"
 
 #include <string.h>
 
-#define CRC16_POLY 0x1021u
-#define CRC16_TOP  0x8000u
 #define BITS_PER_BYTE 8u
 #define BYTE_MASK 0xFFu
 #define SERIAL_HALF 0x8000u /* serial-number arithmetic on 16 bits: "ahead" is 1 .. 2^15 - 1 */
 
-/* Body offsets, after the header. */
-#define OFF_BODY RADIO_HEADER_LEN
-/* SAMPLE_REQUEST / CALIBRATE: one u16. */
-#define OFF_REQ_VALUE (OFF_BODY + 0u)
+/* Body offsets. Requests: one u16 after the header. */
+#define OFF_REQ_VALUE RADIO_REQUEST_HEADER_LEN
+/* Replies */
+#define OFF_REPLY_BODY RADIO_REPLY_HEADER_LEN
 /* SAMPLE_REPLY */
-#define OFF_SR_FRAME   (OFF_BODY + 0u)
-#define OFF_SR_CAL     (OFF_BODY + 2u)
-#define OFF_SR_SENSORS (OFF_BODY + 3u)
-#define OFF_SR_LIT     (OFF_BODY + 4u)
-#define OFF_SR_RAW     (OFF_BODY + 5u)
-#define OFF_SR_RESET   (OFF_SR_RAW + 2u * RADIO_MAX_SENSORS) /* version 2 */
+#define OFF_SR_FRAME   (OFF_REPLY_BODY + 0u)
+#define OFF_SR_CAL     (OFF_REPLY_BODY + 2u)
+#define OFF_SR_SENSORS (OFF_REPLY_BODY + 3u)
+#define OFF_SR_LIT     (OFF_REPLY_BODY + 4u)
+#define OFF_SR_RAW     (OFF_REPLY_BODY + 5u)
+#define OFF_SR_RESET   (OFF_SR_RAW + 2u * RADIO_MAX_SENSORS)
 /* CAL_REPLY */
-#define OFF_CR_CAL     (OFF_BODY + 0u)
-#define OFF_CR_SENSORS (OFF_BODY + 1u)
-#define OFF_CR_STEP  (OFF_BODY + 2u)
-#define OFF_CR_DARK    (OFF_BODY + 4u)
-#define OFF_CR_RESET   (OFF_CR_DARK + 2u * RADIO_MAX_SENSORS) /* version 2 */
+#define OFF_CR_CAL     (OFF_REPLY_BODY + 0u)
+#define OFF_CR_SENSORS (OFF_REPLY_BODY + 1u)
+#define OFF_CR_STEP    (OFF_REPLY_BODY + 2u)
+#define OFF_CR_DARK    (OFF_REPLY_BODY + 4u)
+#define OFF_CR_RESET   (OFF_CR_DARK + 2u * RADIO_MAX_SENSORS)
+/* EPOCH_REPLY */
+#define OFF_ER_EPOCH   (OFF_REPLY_BODY + 0u)
 
-_Static_assert(RADIO_LEN_SAMPLE_REPLY == OFF_SR_RESET + 1u + RADIO_CHECK_LEN, "layout");
-_Static_assert(RADIO_LEN_CAL_REPLY == OFF_CR_RESET + 1u + RADIO_CHECK_LEN, "layout");
+_Static_assert(RADIO_LEN_SAMPLE_REPLY == OFF_SR_RESET + 1u + RADIO_TAG_LEN, "layout");
+_Static_assert(RADIO_LEN_CAL_REPLY == OFF_CR_RESET + 1u + RADIO_TAG_LEN, "layout");
 _Static_assert(RADIO_LEN_SAMPLE_REPLY <= RADIO_MAX_MESSAGE && RADIO_LEN_CAL_REPLY <= RADIO_MAX_MESSAGE,
                "a message must fit one nRF24L01+ payload (32 bytes)");
-
-uint16_t radio_crc16(uint16_t crc, const uint8_t *data, uint8_t n)
-{
-    for (uint8_t i = 0; i < n; i++) {
-        crc ^= (uint16_t)((uint16_t)data[i] << BITS_PER_BYTE);
-        for (uint8_t b = 0; b < BITS_PER_BYTE; b++)
-            crc = (crc & CRC16_TOP) ? (uint16_t)((uint16_t)(crc << 1) ^ CRC16_POLY) : (uint16_t)(crc << 1);
-    }
-    return crc;
-}
+_Static_assert(RADIO_TAG_LEN == SIPHASH_TAG_LEN && RADIO_KEY_LEN == SIPHASH_KEY_LEN, "SipHash-2-4's sizes");
 
 static void put_u16(uint8_t *p, uint16_t v)
 {
@@ -56,29 +48,33 @@ static uint16_t get_u16(const uint8_t *p)
     return (uint16_t)(p[0] | (uint16_t)((uint16_t)p[1] << BITS_PER_BYTE));
 }
 
-/* The check over sender || receiver || bytes [0, n). */
-static uint16_t check_of(const uint8_t *sender, const uint8_t *receiver, uint8_t width,
-                         const uint8_t *buf, uint8_t n)
+static bool is_request(uint8_t type)
 {
-    uint16_t crc = radio_crc16(RADIO_CRC_INIT, sender, width);
-    crc = radio_crc16(crc, receiver, width);
-    return radio_crc16(crc, buf, n);
+    return type == RADIO_MSG_SAMPLE_REQUEST || type == RADIO_MSG_CALIBRATE;
 }
 
-static bool version_known(uint8_t version)
+/* The tag of bytes [0, n) of a message: a reply's covers its request's (session, seq) first. */
+static void tag_of(const uint8_t *key, const radio_msg_t *msg, const uint8_t *buf, uint8_t n, uint8_t *tag)
 {
-    return version >= RADIO_PROTO_VERSION_MIN && version <= RADIO_PROTO_VERSION;
+    uint8_t in[RADIO_CONTEXT_LEN + RADIO_MAX_MESSAGE];
+    uint8_t c = 0;
+    if (!is_request(buf[RADIO_OFF_TYPE])) {
+        put_u16(&in[0], msg->session);
+        put_u16(&in[2], msg->seq);
+        c = RADIO_CONTEXT_LEN;
+    }
+    memcpy(&in[c], buf, n);
+    siphash24(key, in, (uint8_t)(c + n), tag);
 }
 
-/* Replies of version 1 end before the reset byte. */
-static uint8_t length_of(uint8_t type, uint8_t version)
+static uint8_t length_of(uint8_t type)
 {
-    uint8_t less = version == RADIO_PROTO_VERSION_MIN ? RADIO_LEN_V1_REPLY_LESS : 0u;
     switch (type) {
     case RADIO_MSG_SAMPLE_REQUEST: return RADIO_LEN_SAMPLE_REQUEST;
     case RADIO_MSG_CALIBRATE: return RADIO_LEN_CALIBRATE;
-    case RADIO_MSG_SAMPLE_REPLY: return (uint8_t)(RADIO_LEN_SAMPLE_REPLY - less);
-    case RADIO_MSG_CAL_REPLY: return (uint8_t)(RADIO_LEN_CAL_REPLY - less);
+    case RADIO_MSG_SAMPLE_REPLY: return RADIO_LEN_SAMPLE_REPLY;
+    case RADIO_MSG_CAL_REPLY: return RADIO_LEN_CAL_REPLY;
+    case RADIO_MSG_EPOCH_REPLY: return RADIO_LEN_EPOCH_REPLY;
     default: return 0;
     }
 }
@@ -110,6 +106,7 @@ static bool body_valid(const radio_msg_t *msg)
     switch (msg->type) {
     case RADIO_MSG_SAMPLE_REQUEST:
     case RADIO_MSG_CALIBRATE:
+    case RADIO_MSG_EPOCH_REPLY:
         return true;
     case RADIO_MSG_SAMPLE_REPLY: {
         const radio_sample_reply_t *r = &msg->u.sample_reply;
@@ -127,22 +124,20 @@ static bool body_valid(const radio_msg_t *msg)
     }
 }
 
-uint8_t radio_proto_encode(const radio_link_t *link, const radio_msg_t *msg, uint8_t *buf)
+uint8_t radio_proto_encode(const uint8_t key[RADIO_KEY_LEN], const radio_msg_t *msg, uint8_t *buf)
 {
-    uint8_t version = msg->version ? msg->version : (uint8_t)RADIO_PROTO_VERSION;
-    uint8_t len = length_of(msg->type, version);
-    bool v2 = version != RADIO_PROTO_VERSION_MIN;
-    if (len == 0 || !version_known(version) || !body_valid(msg))
+    uint8_t len = length_of(msg->type);
+    if (len == 0 || !body_valid(msg))
         return 0;
-    if (!v2 && ((msg->type == RADIO_MSG_SAMPLE_REPLY && msg->u.sample_reply.reset)
-                || (msg->type == RADIO_MSG_CAL_REPLY && msg->u.cal_reply.reset)))
-        return 0; /* version 1 cannot carry it */
 
     memset(buf, 0, len);
-    buf[RADIO_OFF_VERSION] = version;
+    buf[RADIO_OFF_VERSION] = RADIO_PROTO_VERSION;
     buf[RADIO_OFF_TYPE] = msg->type;
-    put_u16(&buf[RADIO_OFF_SESSION], msg->session);
-    put_u16(&buf[RADIO_OFF_SEQ], msg->seq);
+    if (is_request(msg->type)) {
+        put_u16(&buf[RADIO_OFF_SESSION], msg->session);
+        put_u16(&buf[RADIO_OFF_SEQ], msg->seq);
+        put_u16(&buf[RADIO_OFF_EPOCH], msg->epoch);
+    }
 
     switch (msg->type) {
     case RADIO_MSG_SAMPLE_REQUEST:
@@ -159,8 +154,7 @@ uint8_t radio_proto_encode(const radio_link_t *link, const radio_msg_t *msg, uin
         buf[OFF_SR_LIT] = r->lit;
         for (uint8_t k = 0; k < RADIO_MAX_SENSORS; k++)
             put_u16(&buf[OFF_SR_RAW + 2u * k], r->raw[k]);
-        if (v2)
-            buf[OFF_SR_RESET] = r->reset;
+        buf[OFF_SR_RESET] = r->reset;
         break;
     }
     case RADIO_MSG_CAL_REPLY: {
@@ -170,41 +164,52 @@ uint8_t radio_proto_encode(const radio_link_t *link, const radio_msg_t *msg, uin
         put_u16(&buf[OFF_CR_STEP], r->step);
         for (uint8_t k = 0; k < RADIO_MAX_SENSORS; k++)
             put_u16(&buf[OFF_CR_DARK + 2u * k], r->dark[k]);
-        if (v2)
-            buf[OFF_CR_RESET] = r->reset;
+        buf[OFF_CR_RESET] = r->reset;
         break;
     }
-    default:
-        return 0;
+    default: /* RADIO_MSG_EPOCH_REPLY */
+        put_u16(&buf[OFF_ER_EPOCH], msg->epoch);
+        break;
     }
 
-    uint8_t n = (uint8_t)(len - RADIO_CHECK_LEN);
-    put_u16(&buf[n], check_of(link->self, link->peer, link->width, buf, n));
+    uint8_t n = (uint8_t)(len - RADIO_TAG_LEN);
+    tag_of(key, msg, buf, n, &buf[n]);
     return len;
 }
 
-radio_result_t radio_proto_decode(const radio_link_t *link, const uint8_t *buf, uint8_t len,
+radio_result_t radio_proto_decode(const uint8_t key[RADIO_KEY_LEN], const uint8_t *buf, uint8_t len,
                                   radio_msg_t *msg)
 {
-    if (len < RADIO_HEADER_LEN + RADIO_CHECK_LEN || len > RADIO_MAX_MESSAGE)
+    if (len < RADIO_REPLY_HEADER_LEN + RADIO_TAG_LEN || len > RADIO_MAX_MESSAGE)
         return RADIO_ERR_LENGTH;
-    uint8_t n = (uint8_t)(len - RADIO_CHECK_LEN);
-    if (get_u16(&buf[n]) != check_of(link->peer, link->self, link->width, buf, n))
-        return RADIO_ERR_CHECK;
+    /* The tag first: nothing of a message that does not check is looked at. Every byte of the tag is
+     * compared (no early exit), so the time taken tells nothing about how much of a guess was right. */
+    uint8_t n = (uint8_t)(len - RADIO_TAG_LEN);
+    uint8_t tag[RADIO_TAG_LEN];
+    tag_of(key, msg, buf, n, tag);
+    uint8_t diff = 0;
+    for (uint8_t i = 0; i < RADIO_TAG_LEN; i++)
+        diff |= (uint8_t)(tag[i] ^ buf[n + i]);
+    if (diff)
+        return RADIO_ERR_TAG;
 
+    uint16_t session = msg->session, seq = msg->seq;
     memset(msg, 0, sizeof *msg);
-    msg->version = buf[RADIO_OFF_VERSION];
     msg->type = buf[RADIO_OFF_TYPE];
-    msg->session = get_u16(&buf[RADIO_OFF_SESSION]);
-    msg->seq = get_u16(&buf[RADIO_OFF_SEQ]);
-    if (!version_known(msg->version))
+    msg->session = session;
+    msg->seq = seq;
+    if (buf[RADIO_OFF_VERSION] != RADIO_PROTO_VERSION)
         return RADIO_ERR_VERSION;
-    bool v2 = msg->version != RADIO_PROTO_VERSION_MIN;
-    uint8_t expected = length_of(msg->type, msg->version);
+    uint8_t expected = length_of(msg->type);
     if (expected == 0)
         return RADIO_ERR_TYPE;
     if (len != expected)
         return RADIO_ERR_LENGTH;
+    if (is_request(msg->type)) {
+        msg->session = get_u16(&buf[RADIO_OFF_SESSION]);
+        msg->seq = get_u16(&buf[RADIO_OFF_SEQ]);
+        msg->epoch = get_u16(&buf[RADIO_OFF_EPOCH]);
+    }
 
     switch (msg->type) {
     case RADIO_MSG_SAMPLE_REQUEST:
@@ -221,7 +226,7 @@ radio_result_t radio_proto_decode(const radio_link_t *link, const uint8_t *buf, 
         r->lit = buf[OFF_SR_LIT];
         for (uint8_t k = 0; k < RADIO_MAX_SENSORS; k++)
             r->raw[k] = get_u16(&buf[OFF_SR_RAW + 2u * k]);
-        r->reset = v2 ? buf[OFF_SR_RESET] : 0u;
+        r->reset = buf[OFF_SR_RESET];
         break;
     }
     case RADIO_MSG_CAL_REPLY: {
@@ -231,11 +236,12 @@ radio_result_t radio_proto_decode(const radio_link_t *link, const uint8_t *buf, 
         r->step = get_u16(&buf[OFF_CR_STEP]);
         for (uint8_t k = 0; k < RADIO_MAX_SENSORS; k++)
             r->dark[k] = get_u16(&buf[OFF_CR_DARK + 2u * k]);
-        r->reset = v2 ? buf[OFF_CR_RESET] : 0u;
+        r->reset = buf[OFF_CR_RESET];
         break;
     }
-    default:
-        return RADIO_ERR_TYPE;
+    default: /* RADIO_MSG_EPOCH_REPLY */
+        msg->epoch = get_u16(&buf[OFF_ER_EPOCH]);
+        break;
     }
     return body_valid(msg) ? RADIO_OK : RADIO_ERR_FIELD;
 }
@@ -259,7 +265,7 @@ const char *radio_result_name_P(radio_result_t result)
     switch (result) {
     case RADIO_OK: return PSTR("ok");
     case RADIO_ERR_LENGTH: return PSTR("length");
-    case RADIO_ERR_CHECK: return PSTR("check");
+    case RADIO_ERR_TAG: return PSTR("tag");
     case RADIO_ERR_VERSION: return PSTR("version");
     case RADIO_ERR_TYPE: return PSTR("type");
     case RADIO_ERR_FIELD: return PSTR("field");

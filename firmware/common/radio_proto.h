@@ -1,26 +1,26 @@
 /*
  * The scanner <-> robot radio protocol, version RADIO_PROTO_VERSION (docs/radio-protocol.md has the
- * byte layouts and the rules). Pure logic, no hardware: both boards link it, and it builds on a host
- * compiler for unit tests.
+ * byte layouts, the rules and the threat model). Pure logic, no hardware: both boards link it, and it
+ * builds on a host compiler for unit tests.
  *
  * A message is one nRF24L01+ payload (<= 32 bytes, dynamic length):
  *
- *   header   [0] version  [1] type  [2..3] session (u16)  [4..5] sequence (u16)
- *   body     per type, fixed length
- *   trailer  [n-2..n-1] check: CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF) over
- *            sender address || receiver address || bytes [0, n-2)
+ *   requests  [0] version  [1] type  [2..3] session  [4..5] sequence  [6..7] epoch  body  tag
+ *   replies   [0] version  [1] type  body  tag
+ *   tag       [n-8..n-1] SipHash-2-4 (common/siphash.h) under the pair's 128-bit key over
+ *             context || bytes [0, n-8): a request's context is empty, a reply's the (session,
+ *             sequence) of the request it answers, which the reply does not repeat on the air.
  *
- * All multi-byte fields little-endian (LSByte first, like the chip's registers). The addresses are
- * the pair's radio addresses from the board file (BOARD_RADIO_*_ADDRESS_BYTES, LSByte first), so a
- * message only checks between the paired scanner and robot, in its direction. The chip's own CRC
- * guards against air corruption; this check guards the message structure against software faults,
- * stray senders and forged packets (it is not cryptographic).
+ * All multi-byte fields little-endian (LSByte first, like the chip's registers). The key is the
+ * pair's secret (common/pairing.h): nobody without it can make a message either board accepts, and
+ * no message, old or new, checks under another pair's key.
  *
- * Freshness: requests carry (session, sequence); the robot accepts a request only if that pair is
- * newer (serial-number arithmetic, radio_proto_newer) than the last request it accepted, and
- * ignores old and replayed ones without answering. The session is the scanner's boot count (kept in
- * its EEPROM), so a scanner reset does not fall behind the robot's last accepted sequence. A reply
- * echoes the session and sequence of its request.
+ * Freshness: requests carry (session, sequence) and the robot's epoch. The session is the scanner's
+ * boot count and the epoch the robot's (both in EEPROM), so a request recorded before either board's
+ * reset is stale after it. The robot answers a request for another epoch only with EPOCH_REPLY (its
+ * current epoch; it acts on nothing), and within its epoch accepts a request only if its (session,
+ * sequence) is newer (radio_proto_newer) than the last one it accepted. A reply checks only under
+ * the (session, sequence) of a request the scanner has in flight, so an old reply never does.
  */
 #ifndef LEDLOC_RADIO_PROTO_H
 #define LEDLOC_RADIO_PROTO_H
@@ -28,8 +28,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#define RADIO_PROTO_VERSION 2u     /* what this code sends (replies: in their request's version) */
-#define RADIO_PROTO_VERSION_MIN 1u /* the oldest it still reads: v1 replies have no `reset` byte */
+#define RADIO_PROTO_VERSION 3u /* the only version sent and read: 1 and 2 had no authentication */
 #define RADIO_MAX_MESSAGE   32u /* one nRF24L01+ payload */
 #define RADIO_MAX_SENSORS   8u  /* lit bits are one byte; raw levels have 8 slots */
 #define RADIO_ADC_MAX       1023u   /* 10-bit ADC level */
@@ -38,27 +37,33 @@
 /* Byte offsets. */
 #define RADIO_OFF_VERSION 0u
 #define RADIO_OFF_TYPE    1u
-#define RADIO_OFF_SESSION 2u
+#define RADIO_OFF_SESSION 2u /* requests only */
 #define RADIO_OFF_SEQ     4u
-#define RADIO_HEADER_LEN  6u
-#define RADIO_CHECK_LEN   2u
+#define RADIO_OFF_EPOCH   6u
+#define RADIO_REQUEST_HEADER_LEN 8u
+#define RADIO_REPLY_HEADER_LEN   2u
+#define RADIO_TAG_LEN     8u /* SIPHASH_TAG_LEN: the whole 64-bit SipHash-2-4 output */
+#define RADIO_KEY_LEN     16u
 
 typedef enum {
     RADIO_MSG_SAMPLE_REQUEST = 0x01, /* scanner -> robot: sample the LDRs for this frame */
     RADIO_MSG_CALIBRATE = 0x02,      /* scanner -> robot: the floor is dark, take the dark reference */
     RADIO_MSG_SAMPLE_REPLY = 0x81,   /* robot -> scanner */
     RADIO_MSG_CAL_REPLY = 0x82,      /* robot -> scanner */
+    RADIO_MSG_EPOCH_REPLY = 0x83,    /* robot -> scanner: the request was for another epoch; mine is */
 } radio_msg_type_t;
 
-/* Total lengths (header + body + check) in version 2; a version 1 reply lacks the `reset` byte. */
-#define RADIO_LEN_SAMPLE_REQUEST (RADIO_HEADER_LEN + 2u + RADIO_CHECK_LEN)                 /* 10 */
-#define RADIO_LEN_CALIBRATE      (RADIO_HEADER_LEN + 2u + RADIO_CHECK_LEN)                 /* 10 */
-#define RADIO_LEN_SAMPLE_REPLY   (RADIO_HEADER_LEN + 6u + 2u * RADIO_MAX_SENSORS + RADIO_CHECK_LEN) /* 30 */
-#define RADIO_LEN_CAL_REPLY      (RADIO_HEADER_LEN + 5u + 2u * RADIO_MAX_SENSORS + RADIO_CHECK_LEN) /* 29 */
-#define RADIO_LEN_V1_REPLY_LESS  1u /* version 1 replies: 29 and 28 bytes */
+/* Total lengths (header + body + tag). */
+#define RADIO_LEN_SAMPLE_REQUEST (RADIO_REQUEST_HEADER_LEN + 2u + RADIO_TAG_LEN)                     /* 18 */
+#define RADIO_LEN_CALIBRATE      (RADIO_REQUEST_HEADER_LEN + 2u + RADIO_TAG_LEN)                     /* 18 */
+#define RADIO_LEN_SAMPLE_REPLY   (RADIO_REPLY_HEADER_LEN + 6u + 2u * RADIO_MAX_SENSORS + RADIO_TAG_LEN) /* 32 */
+#define RADIO_LEN_CAL_REPLY      (RADIO_REPLY_HEADER_LEN + 5u + 2u * RADIO_MAX_SENSORS + RADIO_TAG_LEN) /* 31 */
+#define RADIO_LEN_EPOCH_REPLY    (RADIO_REPLY_HEADER_LEN + 2u + RADIO_TAG_LEN)                       /* 12 */
+/* The context a reply's tag covers: its request's session and sequence. */
+#define RADIO_CONTEXT_LEN 4u
 
-/* The robot's reset byte (replies, version 2): its MCUSR at its last start-up, ATmega328P §10.9.1
- * (bit 0 PORF power-on, 1 EXTRF external, 2 BORF brown-out, 3 WDRF watchdog). 0 in a v1 reply. */
+/* The robot's reset byte (replies): its MCUSR at its last start-up, ATmega328P §10.9.1
+ * (bit 0 PORF power-on, 1 EXTRF external, 2 BORF brown-out, 3 WDRF watchdog). */
 #define RADIO_RESET_KNOWN 0x0Fu
 
 /* Calibration state byte (SAMPLE_REPLY.cal, CAL_REPLY.cal). */
@@ -94,10 +99,10 @@ typedef struct {
 } radio_cal_reply_t;
 
 typedef struct {
-    uint8_t version; /* set by decode; encode writes it (1 or 2; 0 = RADIO_PROTO_VERSION) */
     uint8_t type;    /* radio_msg_type_t */
-    uint16_t session;
+    uint16_t session; /* requests: on the air; replies: their request's (the tag's context) */
     uint16_t seq;
+    uint16_t epoch;   /* requests: the robot's epoch they are for; EPOCH_REPLY: the robot's */
     union {
         radio_sample_request_t sample_request;
         radio_calibrate_t calibrate;
@@ -106,34 +111,25 @@ typedef struct {
     } u;
 } radio_msg_t;
 
-/* The pair a message travels between, as this board sees it. */
-typedef struct {
-    const uint8_t *self;  /* this board's radio address (LSByte first) */
-    const uint8_t *peer;  /* the paired board's */
-    uint8_t width;        /* address width in bytes (3..5) */
-} radio_link_t;
-
 typedef enum {
     RADIO_OK = 0,
-    RADIO_ERR_LENGTH,  /* shorter than header + check, or not the length of its type */
-    RADIO_ERR_CHECK,   /* integrity check failed (corrupt, or not from the paired peer) */
-    RADIO_ERR_VERSION, /* a protocol version outside RADIO_PROTO_VERSION_MIN .. RADIO_PROTO_VERSION */
+    RADIO_ERR_LENGTH,  /* shorter than header + tag, or not the length of its type */
+    RADIO_ERR_TAG,     /* the tag does not check under the pair's key (forged, corrupt, replayed reply) */
+    RADIO_ERR_VERSION, /* not RADIO_PROTO_VERSION */
     RADIO_ERR_TYPE,    /* unknown type */
     RADIO_ERR_FIELD,   /* a field out of range (sensor count, level, padding, reserved bits) */
 } radio_result_t;
 
-/* CRC-16/CCITT-FALSE update: poly 0x1021, MSB first, no reflection ("123456789" -> 0x29B1 from
- * RADIO_CRC_INIT). */
-#define RADIO_CRC_INIT 0xFFFFu
-uint16_t radio_crc16(uint16_t crc, const uint8_t *data, uint8_t n);
+/* The message's wire form in buf (RADIO_MAX_MESSAGE bytes), tagged under key. A reply's tag covers
+ * msg->session and msg->seq (its request's), which are not sent. Returns its length, or 0 if msg is
+ * not encodable (unknown type, field out of range). */
+uint8_t radio_proto_encode(const uint8_t key[RADIO_KEY_LEN], const radio_msg_t *msg, uint8_t *buf);
 
-/* The message's wire form in buf (RADIO_MAX_MESSAGE bytes), sent from link->self to link->peer.
- * Returns its length, or 0 if msg is not encodable (unknown type, field out of range). */
-uint8_t radio_proto_encode(const radio_link_t *link, const radio_msg_t *msg, uint8_t *buf);
-
-/* Parse and check a message received by link->self from link->peer. On RADIO_OK every field of *msg
- * is valid; on RADIO_ERR_VERSION / _TYPE / _FIELD the header fields are set (the check passed). */
-radio_result_t radio_proto_decode(const radio_link_t *link, const uint8_t *buf, uint8_t len,
+/* Parse and check a received message under key. For a reply, *msg's session and seq must be set
+ * beforehand to the request it may answer: the tag is checked under them. The tag is checked before
+ * anything else is read. On RADIO_OK every field of *msg is valid; on RADIO_ERR_VERSION / _TYPE /
+ * _FIELD the tag passed. */
+radio_result_t radio_proto_decode(const uint8_t key[RADIO_KEY_LEN], const uint8_t *buf, uint8_t len,
                                   radio_msg_t *msg);
 
 /* True if (session, seq) comes after (last_session, last_seq): a different session counts if it is
@@ -141,7 +137,7 @@ radio_result_t radio_proto_decode(const radio_link_t *link, const uint8_t *buf, 
  * modulo 2^16 (RFC 1982 serial-number arithmetic), so both counters may wrap. */
 bool radio_proto_newer(uint16_t session, uint16_t seq, uint16_t last_session, uint16_t last_seq);
 
-/* A short name for reports ("ok", "length", "check", "version", "type", "field"). */
+/* A short name for reports ("ok", "length", "tag", "version", "type", "field"). */
 const char *radio_result_name_P(radio_result_t result);
 
 #endif

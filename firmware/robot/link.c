@@ -4,6 +4,7 @@
 #include "board.h"
 #include "ldr.h"
 #include "nrf24.h"
+#include "pairing.h"
 #include "radio_proto.h"
 #include "watchdog.h"
 
@@ -18,18 +19,26 @@ static const uint8_t robot_address[] = BOARD_RADIO_ROBOT_ADDRESS_BYTES;
 static const uint8_t scanner_address[] = BOARD_RADIO_SCANNER_ADDRESS_BYTES;
 _Static_assert(sizeof robot_address == BOARD_RADIO_ADDRESS_WIDTH && sizeof scanner_address == BOARD_RADIO_ADDRESS_WIDTH,
                "robot: radio addresses must be address_width bytes");
-static const radio_link_t pair = { robot_address, scanner_address, BOARD_RADIO_ADDRESS_WIDTH };
 
 /* Payloads read per link_service() call: a full RX FIFO plus what may arrive meanwhile. */
 #define LINK_READS_PER_SERVICE (2u * NRF24_FIFO_DEPTH)
 
 link_stats_t link_stats;
 
-/* The last request accepted since reset. None yet: the first well-formed request is accepted
- * whatever its (session, sequence) — the robot keeps no state over a reset. */
+/* The robot's epoch: its pairing counter (common/pairing.h), advanced at every boot, so a request
+ * recorded before a reset is for an older epoch and only ever gets an EPOCH_REPLY. Within the
+ * epoch, the last request accepted: none yet, so the first one for this epoch is accepted whatever
+ * its (session, sequence) — none for it can have been sent before this boot. */
+static uint16_t epoch;
 static bool have_last;
 static uint16_t last_session;
 static uint16_t last_seq;
+
+void link_init(void)
+{
+    epoch = pairing_advance();
+}
+
 
 nrf24_err_t link_start(void)
 {
@@ -45,10 +54,9 @@ nrf24_err_t link_start(void)
 static void answer(const radio_msg_t *request, radio_msg_t *reply)
 {
     memset(reply, 0, sizeof *reply);
-    reply->version = request->version; /* a version 1 scanner gets a version 1 reply */
-    reply->session = request->session;
+    reply->session = request->session; /* the tag's context: the request answered */
     reply->seq = request->seq;
-    uint8_t reset = request->version == RADIO_PROTO_VERSION_MIN ? 0u : watchdog_reset_flags();
+    uint8_t reset = watchdog_reset_flags();
 
     if (request->type == RADIO_MSG_SAMPLE_REQUEST) {
         radio_sample_reply_t *r = &reply->u.sample_reply;
@@ -85,31 +93,46 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
 /* One received payload. Returns false if the radio stopped answering. */
 static bool handle(const uint8_t *buf, uint8_t len, uint8_t pipe)
 {
-    radio_msg_t request;
-    if (pipe != NRF24_PIPE_OWN || radio_proto_decode(&pair, buf, len, &request) != RADIO_OK
+    radio_msg_t request, reply;
+    uint8_t key[RADIO_KEY_LEN];
+    if (!pairing_key(key)) {
+        link_stats.unpaired++; /* nothing can be checked without the key: refused, no answer */
+        return true;
+    }
+    if (pipe != NRF24_PIPE_OWN || radio_proto_decode(key, buf, len, &request) != RADIO_OK
         || (request.type != RADIO_MSG_SAMPLE_REQUEST && request.type != RADIO_MSG_CALIBRATE)) {
         link_stats.rejected++;
         return true;
     }
-    if (have_last && !radio_proto_newer(request.session, request.seq, last_session, last_seq)) {
+    if (request.epoch != epoch) {
+        /* Genuine, but for another epoch: recorded before a reset, or a scanner that has not heard
+         * of it. Say which epoch is current, under the request's (session, seq); act on nothing. */
+        link_stats.other_epoch++;
+        memset(&reply, 0, sizeof reply);
+        reply.type = RADIO_MSG_EPOCH_REPLY;
+        reply.session = request.session;
+        reply.seq = request.seq;
+        reply.epoch = epoch;
+    } else if (have_last && !radio_proto_newer(request.session, request.seq, last_session, last_seq)) {
         link_stats.stale++; /* old or replayed: no answer, no action */
         return true;
+    } else {
+        have_last = true;
+        last_session = request.session;
+        last_seq = request.seq;
+        answer(&request, &reply);
     }
-    have_last = true;
-    last_session = request.session;
-    last_seq = request.seq;
 
-    radio_msg_t reply;
     uint8_t wire[RADIO_MAX_MESSAGE];
-    answer(&request, &reply);
-    uint8_t n = radio_proto_encode(&pair, &reply, wire);
+    uint8_t n = radio_proto_encode(key, &reply, wire);
 
     /* PTX for one payload (nrf24_send leaves RX itself), then back to RX. If the reply is lost the
      * scanner asks again with a new sequence number, which is then fresh. */
     nrf24_err_t err = n ? nrf24_send(wire, n, NULL) : NRF24_ERR_ARG;
     nrf24_listen();
     if (err == NRF24_OK) {
-        link_stats.accepted++;
+        if (reply.type != RADIO_MSG_EPOCH_REPLY)
+            link_stats.accepted++;
         return true;
     }
     link_stats.reply_lost++;

@@ -2,16 +2,18 @@
  * The robot's side of the radio protocol (common/radio_proto.h, docs/radio-protocol.md): a PRX on its
  * own address that answers the paired scanner's requests.
  *
- * Per request: read it from the RX FIFO, check it (pipe = own address, length, integrity check with
- * the pair's addresses, version, type, fields), check freshness ((session, sequence) newer than the
- * last request accepted; old and replayed requests are dropped without an answer), then act (sample
- * the LDRs / take the dark reference) and answer: the radio switches to PTX, sends the reply to the
- * scanner's address (auto-ACK, up to ARC retransmits), and goes back to RX.
+ * Per request: read it from the RX FIFO, check it (a key stored: else refused; pipe = own address,
+ * length, tag under the pair's key, version, type, fields), check freshness (a request for another
+ * epoch gets only an EPOCH_REPLY; within the epoch, (session, sequence) newer than the last request
+ * accepted, else dropped without an answer), then act (sample the LDRs / take the dark reference)
+ * and answer: the radio switches to PTX, sends the reply to the scanner's address (auto-ACK, up to
+ * ARC retransmits), and goes back to RX.
  */
 #ifndef LEDLOC_ROBOT_LINK_H
 #define LEDLOC_ROBOT_LINK_H
 
 #include "nrf24.h"
+#include "radio_proto.h"
 
 #include <stdint.h>
 
@@ -22,6 +24,9 @@ typedef enum {
     LINK_DEAD,       /* the radio stopped answering: restart it with link_start() */
 } link_result_t;
 
+/* Boot: advance the epoch (common/pairing.h). Once, before link_start. */
+void link_init(void);
+
 /* Configure the radio (own address = robot, peer = scanner; IRQ pin = RX_DR only) and enter RX. */
 nrf24_err_t link_start(void);
 
@@ -29,9 +34,11 @@ nrf24_err_t link_start(void);
 link_result_t link_service(void);
 
 typedef struct {
-    uint16_t accepted;   /* requests answered */
-    uint16_t rejected;   /* failed length/check/version/type/field, or not on our pipe */
-    uint16_t stale;      /* old or replayed (session, sequence) */
+    uint16_t accepted;   /* requests acted on and answered */
+    uint16_t rejected;   /* failed length/tag/version/type/field, or not on our pipe */
+    uint16_t stale;      /* old or replayed (session, sequence) within the epoch */
+    uint16_t other_epoch; /* genuine requests for another epoch: answered EPOCH_REPLY only */
+    uint16_t unpaired;   /* payloads received while no key is stored */
     uint16_t reply_lost; /* replies that got no ACK (MAX_RT) or failed */
 } link_stats_t;
 extern link_stats_t link_stats;

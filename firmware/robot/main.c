@@ -227,6 +227,7 @@ int main(void)
     EICRA = (uint8_t)((EICRA & ~INT0_SENSE_MASK) | INT0_SENSE_LOW_LEVEL);
 
     ldr_init();
+    link_init();
 
     set_sleep_mode(SLEEP_MODE_PWR_DOWN);
     sei();

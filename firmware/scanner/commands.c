@@ -7,7 +7,7 @@
  *   STAT    -> OK STAT lines=<n> errors=<n> resets=0 retries=<n> mcusr=<HH>
  *   SHOW ALL | SHOW NONE | SHOW ROW r | SHOW COL c | SHOW RECT r0 c0 r1 c1 | SHOW BITS <hex>
  *           -> OK SHOW leds=<LEDs lit>
- *   RADIO, SAMPLE [frame], CAL [settle_ms [step]]   the radio (scanner/radio_commands.h)
+ *   RADIO, SAMPLE [frame], CAL [settle_ms [step]], PAIR <key>   the radio (scanner/radio_commands.h)
  *   LOC [strategy] [estimator] [TRACE]               one fix (scanner/locate.h)
  *   REFRESH -> OK REFRESH hz=<refresh rate> phases=<n> phase_us=<phase period> cycles=<CPU cycles
  *              per phase> timer=2 prescaler=<N> top=<OCR2A> refreshes=<refreshes since reset>
@@ -245,7 +245,8 @@ static const hostproto_command_t commands[] PROGMEM = {
     { "RADIO", radio_cmd_radio },
     { "SAMPLE", radio_cmd_sample },
     { "CAL", radio_cmd_cal },
-    { "LOC", locate_cmd },
+    { "LOC", radio_cmd_loc },
+    { "PAIR", radio_cmd_pair },
 };
 #define COMMAND_COUNT (sizeof commands / sizeof commands[0])
 _Static_assert(COMMAND_COUNT <= UINT8_MAX, "too many commands for the dispatcher");

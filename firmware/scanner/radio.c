@@ -3,11 +3,11 @@
 
 #include "board.h"
 #include "nrf24.h"
+#include "pairing.h"
 #include "radio_proto.h"
 #include "radio_time.h"
 #include "watchdog.h"
 
-#include <avr/eeprom.h>
 #include <string.h>
 #include <util/delay.h>
 
@@ -19,7 +19,6 @@ static const uint8_t scanner_address[] = BOARD_RADIO_SCANNER_ADDRESS_BYTES;
 static const uint8_t robot_address[] = BOARD_RADIO_ROBOT_ADDRESS_BYTES;
 _Static_assert(sizeof scanner_address == BOARD_RADIO_ADDRESS_WIDTH && sizeof robot_address == BOARD_RADIO_ADDRESS_WIDTH,
                "scanner: radio addresses must be address_width bytes");
-static const radio_link_t pair = { scanner_address, robot_address, BOARD_RADIO_ADDRESS_WIDTH };
 
 _Static_assert(RADIO_ATTEMPTS >= 1 && RADIO_ATTEMPTS <= 255, "radio request_attempts must be 1..255");
 /* An attempt must leave time to listen after the longest possible transmission of its request. */
@@ -30,11 +29,12 @@ _Static_assert(NRF24_TX_TIMEOUT_US < RADIO_TIME_WRAP_US, "nrf24_send may outlast
 
 radio_stats_t radio_stats;
 
-/* Boot counter in EEPROM (ATmega328P §8.4): the session field of every request, so that after a
- * scanner reset its requests are newer than anything the robot accepted before. */
-static uint16_t EEMEM session_eeprom;
+/* The session is the scanner's pairing counter (common/pairing.h), advanced at every boot and when
+ * seq wraps, so no (session, seq) is ever used twice under one key: a reply recorded before checks
+ * under none of the requests that follow. The robot's epoch is what its last EPOCH_REPLY said. */
 static uint16_t session;
 static uint16_t seq;
+static uint16_t robot_epoch;
 static bool up;
 static nrf24_err_t last_err = NRF24_ERR_NO_RESPONSE;
 
@@ -48,10 +48,7 @@ static bool bring_up(void)
 
 void radio_init(void)
 {
-    /* eeprom_*_word wait for any EEPROM write in progress (EEPE, §8.6.3): bounded by the 3.3 ms
-     * programming time of the hardware (§8.4 Table 8-2). */
-    session = (uint16_t)(eeprom_read_word(&session_eeprom) + 1u);
-    eeprom_update_word(&session_eeprom, session);
+    session = pairing_advance();
     radio_time_init();
     (void)bring_up();
 }
@@ -74,11 +71,34 @@ uint16_t radio_session(void)
     return session;
 }
 
-/* The reply to one of this exchange's requests? (seq first .. current, modulo 2^16.) */
-static bool ours(const radio_msg_t *reply, uint8_t type, uint16_t first_seq)
+void radio_pair(const uint8_t key[RADIO_KEY_LEN])
 {
-    return reply->type == type && reply->session == session
-           && (uint16_t)(reply->seq - first_seq) <= (uint16_t)(seq - first_seq);
+    pairing_store(key);
+    session = pairing_advance();
+    seq = 0;
+    robot_epoch = 0;
+}
+
+bool radio_paired(void)
+{
+    uint8_t key[RADIO_KEY_LEN];
+    return pairing_key(key);
+}
+
+/* Decode a payload as the reply to one of this exchange's requests (seq first .. current, newest
+ * first): its tag checks only under the (session, seq) it answers. */
+static radio_result_t decode_reply(const uint8_t *key, const uint8_t *buf, uint8_t len, uint16_t first_seq,
+                                   radio_msg_t *reply)
+{
+    uint16_t s = seq;
+    for (;;) {
+        reply->session = session;
+        reply->seq = s;
+        radio_result_t r = radio_proto_decode(key, buf, len, reply);
+        if (r != RADIO_ERR_TAG || s == first_seq)
+            return r;
+        s--;
+    }
 }
 
 /* Send *request (session and sequence filled in here) until a reply of reply_type that `accept`
@@ -88,12 +108,18 @@ static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_
                                 uint16_t *retries, uint32_t *t_us)
 {
     uint8_t wire[RADIO_MAX_MESSAGE];
+    uint8_t key[RADIO_KEY_LEN];
     radio_stopwatch_t sw;
     uint16_t tries = 0;
+    bool resync = false;
     radio_outcome_t outcome = RADIO_NO_REPLY;
 
     radio_stats.exchanges++;
     radio_stopwatch_start(&sw);
+    if (!pairing_key(key)) {
+        outcome = RADIO_UNPAIRED;
+        goto done;
+    }
     /* A chip that lost its configuration (its power-on reset ending after the boot-time bring-up, a
      * brown-out) reads back its reset values: configure it again. A few SPI bytes when all is well. */
     if (up && !nrf24_alive())
@@ -107,11 +133,15 @@ static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_
     uint16_t first_seq = (uint16_t)(seq + 1u);
     for (uint8_t attempt = 0; attempt < RADIO_ATTEMPTS; attempt++) {
         uint32_t attempt_start = radio_stopwatch_us(&sw);
-        if (attempt > 0)
+        if (attempt > 0 && !resync) /* an attempt after an EPOCH_REPLY is no retry */
             tries++;
+        resync = false;
+        if (++seq == 0) /* the sequence wrapped: a new session, never an old (session, seq) */
+            session = pairing_advance();
         request->session = session;
-        request->seq = ++seq;
-        uint8_t n = radio_proto_encode(&pair, request, wire);
+        request->seq = seq;
+        request->epoch = robot_epoch;
+        uint8_t n = radio_proto_encode(key, request, wire);
         if (n == 0) /* a request this code built wrongly: no point in retrying */
             break;
 
@@ -146,11 +176,18 @@ static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_
                 goto done;
             }
             if (rx == NRF24_RX_OK && pipe == NRF24_PIPE_OWN
-                && radio_proto_decode(&pair, buf, len, reply) == RADIO_OK
-                && ours(reply, reply_type, first_seq) && accept(request, reply)) {
-                nrf24_standby();
-                outcome = RADIO_DONE;
-                goto done;
+                && decode_reply(key, buf, len, first_seq, reply) == RADIO_OK) {
+                if (reply->type == RADIO_MSG_EPOCH_REPLY) { /* the robot has reset: ask again at once */
+                    robot_epoch = reply->epoch;
+                    radio_stats.resyncs++;
+                    resync = true;
+                    break;
+                }
+                if (reply->type == reply_type && accept(request, reply)) {
+                    nrf24_standby();
+                    outcome = RADIO_DONE;
+                    goto done;
+                }
             }
             radio_stats.rejected++;
         }

@@ -39,6 +39,7 @@ typedef enum {
     RADIO_DONE = 0, /* the reply arrived */
     RADIO_DEAD,     /* the radio chip does not answer (missing, unpowered, broken) */
     RADIO_NO_REPLY, /* no valid reply within the bounded attempts */
+    RADIO_UNPAIRED, /* no key (host PAIR): nothing is sent */
 } radio_outcome_t;
 
 typedef struct {
@@ -79,11 +80,16 @@ radio_outcome_t radio_calibrate(uint16_t step, radio_cal_t *cal);
 
 uint16_t radio_session(void);
 
+/* Host PAIR: store the pair's new key (common/pairing.h) and start over at session 1. */
+void radio_pair(const uint8_t key[RADIO_KEY_LEN]);
+bool radio_paired(void);
+
 typedef struct {
     uint32_t exchanges; /* radio_sample / radio_calibrate calls */
     uint32_t failures;  /* ... that ended RADIO_DEAD or RADIO_NO_REPLY */
     uint32_t retries;   /* sum of the exchanges' retries */
     uint32_t rejected;  /* received payloads that failed the checks or belonged to nothing pending */
+    uint32_t resyncs;   /* EPOCH_REPLYs taken: the robot had reset since the last exchange */
 } radio_stats_t;
 extern radio_stats_t radio_stats;
 

@@ -3,6 +3,7 @@
 
 #include "board.h"
 #include "hostproto.h"
+#include "locate.h"
 #include "nrf24.h"
 #include "radio.h"
 #include "recalibrate.h"
@@ -45,8 +46,35 @@ static void radio_error(radio_outcome_t outcome)
 {
     if (outcome == RADIO_DEAD)
         hostproto_error("RADIO", "dead");
+    else if (outcome == RADIO_UNPAIRED)
+        hostproto_error("RADIO", "unpaired");
     else
         hostproto_error("RADIO", "no-reply");
+}
+
+/* Commands that talk to the robot refuse at once without a key: there is nothing they may send. */
+static bool paired_or_error(void)
+{
+    if (radio_paired())
+        return true;
+    radio_error(RADIO_UNPAIRED);
+    return false;
+}
+
+void radio_cmd_pair(hostproto_args_t *args)
+{
+    uint8_t key[RADIO_KEY_LEN];
+    if (!hostproto_arg_hex_bytes(args, key, RADIO_KEY_LEN) || !hostproto_args_end(args))
+        return;
+    radio_pair(key);
+    hostproto_begin_ok("PAIR"); /* the key is never echoed */
+    hostproto_end();
+}
+
+void radio_cmd_loc(hostproto_args_t *args)
+{
+    if (paired_or_error())
+        locate_cmd(args);
 }
 
 void radio_cmd_radio(hostproto_args_t *args)
@@ -72,6 +100,8 @@ void radio_cmd_radio(hostproto_args_t *args)
     hostproto_put_u32(BOARD_RADIO_AUTO_RETRANSMIT_COUNT);
     hostproto_put_lit(" ard_us=");
     hostproto_put_u32(BOARD_RADIO_AUTO_RETRANSMIT_DELAY_US);
+    hostproto_put_lit(" paired=");
+    hostproto_put_u32(radio_paired());
     hostproto_put_lit(" session=");
     hostproto_put_u32(radio_session());
     hostproto_put_lit(" exchanges=");
@@ -82,6 +112,8 @@ void radio_cmd_radio(hostproto_args_t *args)
     hostproto_put_u32(radio_stats.retries);
     hostproto_put_lit(" rejected=");
     hostproto_put_u32(radio_stats.rejected);
+    hostproto_put_lit(" resyncs=");
+    hostproto_put_u32(radio_stats.resyncs);
     hostproto_end();
 }
 
@@ -99,7 +131,7 @@ void radio_cmd_sample(hostproto_args_t *args)
             return;
         }
     }
-    if (!hostproto_args_end(args))
+    if (!hostproto_args_end(args) || !paired_or_error())
         return;
 
     radio_reply_t reply;
@@ -148,7 +180,7 @@ void radio_cmd_cal(hostproto_args_t *args)
         return;
     if (present && !optional_uint(args, RADIO_CAL_STEP_MAX, &step, &present))
         return;
-    if (!hostproto_args_end(args))
+    if (!hostproto_args_end(args) || !paired_or_error())
         return;
 
     radio_cal_t cal;

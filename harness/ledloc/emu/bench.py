@@ -344,6 +344,18 @@ class Bench:
         return self._check(self._lib.lle_board_resets(self._h, self.index(board)))
 
     # -- UART ------------------------------------------------------------------------------------
+    def eeprom(self, board: str, offset: int, length: int) -> bytes:
+        """length bytes of the board's EEPROM from offset. It keeps its contents over every reset and
+        power cycle (emulator/src/eeprom.c); a new bench starts erased (0xFF) but for its image's
+        .eeprom section and what write_eeprom provisions."""
+        buf = ctypes.create_string_buffer(length)
+        self._check(self._lib.lle_eeprom_read(self._h, self.index(board), offset, buf, length))
+        return buf.raw
+
+    def write_eeprom(self, board: str, offset: int, data: bytes) -> None:
+        """Program bytes into the board's EEPROM, as a programmer would (not while the bench runs)."""
+        self._check(self._lib.lle_eeprom_write(self._h, self.index(board), offset, data, len(data)))
+
     def uart_write(self, board: str, data: bytes) -> None:
         self._check(self._lib.lle_uart_write(self._h, self.index(board), data, len(data)))
 

@@ -75,6 +75,8 @@ _SIGNATURES: dict[str, tuple[object, list[object]]] = {
     "lle_board_reset": (c_int, [c_void_p, c_int, c_int, c_uint64]),
     "lle_board_resets": (c_int64, [c_void_p, c_int]),
     "lle_board_stack_peak": (c_int64, [c_void_p, c_int, c_uint32]),
+    "lle_eeprom_read": (c_int, [c_void_p, c_int, c_uint32, c_char_p, c_size_t]),
+    "lle_eeprom_write": (c_int, [c_void_p, c_int, c_uint32, c_char_p, c_size_t]),
     "lle_uart_set_baud": (c_int, [c_void_p, c_int, c_uint32]),
     "lle_uart_write": (c_int, [c_void_p, c_int, c_char_p, c_size_t]),
     "lle_uart_read": (c_size_t, [c_void_p, c_int, c_char_p, c_size_t]),

@@ -13,6 +13,7 @@ from ledloc.board.description import Board
 from ledloc.build import build_emulator, build_firmware
 from ledloc.emu.bench import Bench
 from ledloc.emu.light import Light
+from ledloc.emu.pairing import bench_key, provision
 from ledloc.emu.serial import EmulatedSerial
 from ledloc.emu.wiring import wire_display, wire_radios
 from ledloc.host.client import ScannerClient
@@ -21,13 +22,19 @@ BOOT_TIME_S = 0.005  # the firmware's start-up (clock, UART, pins) takes well un
 
 
 def make_bench(board: Board, images: dict[str, Path] | None = None, seed: int = 0, boot: bool = True,
-               **kwargs: object) -> Bench:
-    """A bench for the board; images (role -> ELF) default to the board's own build."""
+               paired: bool = True, **kwargs: object) -> Bench:
+    """A bench for the board; images (role -> ELF) default to the board's own build. paired: both
+    boards' EEPROM holds the pairing record for the seed's key (ledloc.emu.pairing) before they boot;
+    False leaves them erased, unpaired, as new chips are."""
     if images is None:
         build_emulator()
         images = build_firmware(board)
     bench = Bench.for_board(board, images, seed=seed, **kwargs)
     try:
+        if paired:
+            key = bench_key(seed)
+            for role in bench.boards:
+                provision(bench, role, key)
         wire_display(bench, board)
         wire_radios(bench, board)
         Light.attach(bench, board)  # the robot's LDRs under the scanner's matrix

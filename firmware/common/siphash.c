@@ -1,0 +1,136 @@
+/* SipHash-2-4 on byte arrays; see siphash.h. Section numbers are the SipHash paper's (§2). */
+#include "siphash.h"
+
+#include "progmem.h"
+
+#include <string.h>
+
+#define WORD 8u        /* bytes in a 64-bit word */
+#define C_ROUNDS 2u    /* SipHash-c-d: c = 2 compression rounds per message word (§2 "Compression") */
+#define D_ROUNDS 4u    /* d = 4 finalization rounds (§2 "Finalization") */
+#define FINAL_XOR 0xFFu /* v2 ^= 0xff before finalization */
+
+typedef uint8_t word_t[WORD];
+
+/* §2 "Initialization": v0..v3 = k0, k1, k0, k1 xor "somepseudorandomlygeneratedbytes" (the four
+ * 64-bit constants, here as their little-endian bytes). */
+static const uint8_t init_const[4][WORD] PROGMEM = {
+    { 0x75, 0x65, 0x73, 0x70, 0x65, 0x6d, 0x6f, 0x73 }, /* 0x736f6d6570736575 */
+    { 0x6d, 0x6f, 0x64, 0x6e, 0x61, 0x72, 0x6f, 0x64 }, /* 0x646f72616e646f6d */
+    { 0x61, 0x72, 0x65, 0x6e, 0x65, 0x67, 0x79, 0x6c }, /* 0x6c7967656e657261 */
+    { 0x73, 0x65, 0x74, 0x79, 0x62, 0x64, 0x65, 0x74 }, /* 0x7465646279746573 */
+};
+
+/* One SipRound (§2, Fig. 2.1) is four steps "a += b; b <<<= r; b ^= a", the first and last also
+ * "a <<<= 32":
+ *   v0 += v1; v1 <<<= 13; v1 ^= v0; v0 <<<= 32
+ *   v2 += v3; v3 <<<= 16; v3 ^= v2
+ *   v0 += v3; v3 <<<= 21; v3 ^= v0
+ *   v2 += v1; v1 <<<= 17; v1 ^= v2; v2 <<<= 32
+ * A rotation by r bits is one by whole bytes and then at most 3 single bits left or right:
+ * 13 = 2 bytes - 3 bits, 16 = 2 bytes, 21 = 3 bytes - 3 bits, 17 = 2 bytes + 1 bit. */
+typedef struct {
+    uint8_t a, b;
+    uint8_t bytes;  /* rotate b left by this many bytes ... */
+    int8_t bits;    /* ... then by this many bits (negative: right) */
+    uint8_t rot32;  /* then rotate a by 32 */
+} sip_step_t;
+
+static const sip_step_t round_steps[4] PROGMEM = {
+    { 0, 1, 2, -3, 1 },
+    { 2, 3, 2, 0, 0 },
+    { 0, 3, 3, -3, 0 },
+    { 2, 1, 2, 1, 1 },
+};
+
+static void rotate_bytes(uint8_t *w, uint8_t k)
+{
+    word_t t;
+    for (uint8_t i = 0; i < WORD; i++)
+        t[(uint8_t)(i + k) & (WORD - 1u)] = w[i];
+    memcpy(w, t, WORD);
+}
+
+static void rotate_bit_left(uint8_t *w)
+{
+    uint8_t carry = (uint8_t)(w[WORD - 1u] >> 7);
+    for (uint8_t i = 0; i < WORD; i++) {
+        uint8_t out = (uint8_t)(w[i] >> 7);
+        w[i] = (uint8_t)((uint8_t)(w[i] << 1) | carry);
+        carry = out;
+    }
+}
+
+static void rotate_bit_right(uint8_t *w)
+{
+    uint8_t carry = (uint8_t)(w[0] << 7);
+    for (uint8_t i = WORD; i-- > 0;) {
+        uint8_t out = (uint8_t)(w[i] << 7);
+        w[i] = (uint8_t)((w[i] >> 1) | carry);
+        carry = out;
+    }
+}
+
+static void xor_word(uint8_t *a, const uint8_t *b)
+{
+    for (uint8_t i = 0; i < WORD; i++)
+        a[i] ^= b[i];
+}
+
+static void sip_rounds(word_t v[4], uint8_t rounds)
+{
+    while (rounds--) {
+        for (uint8_t s = 0; s < 4u; s++) {
+            sip_step_t st;
+            memcpy_P(&st, &round_steps[s], sizeof st);
+            uint8_t *a = v[st.a];
+            uint8_t *b = v[st.b];
+            uint16_t sum = 0;
+            for (uint8_t i = 0; i < WORD; i++) { /* a += b, mod 2^64 */
+                sum = (uint16_t)(sum + a[i] + b[i]);
+                a[i] = (uint8_t)sum;
+                sum >>= 8;
+            }
+            rotate_bytes(b, st.bytes);
+            for (int8_t k = st.bits; k > 0; k--)
+                rotate_bit_left(b);
+            for (int8_t k = st.bits; k < 0; k++)
+                rotate_bit_right(b);
+            xor_word(b, a);
+            if (st.rot32)
+                rotate_bytes(a, WORD / 2u);
+        }
+    }
+}
+
+/* §2 "Compression": v3 ^= m; c rounds; v0 ^= m. */
+static void absorb(word_t v[4], const uint8_t *m)
+{
+    xor_word(v[3], m);
+    sip_rounds(v, C_ROUNDS);
+    xor_word(v[0], m);
+}
+
+void siphash24(const uint8_t key[SIPHASH_KEY_LEN], const uint8_t *data, uint8_t n,
+               uint8_t tag[SIPHASH_TAG_LEN])
+{
+    word_t v[4];
+    for (uint8_t i = 0; i < 4u; i++) {
+        memcpy_P(v[i], init_const[i], WORD);
+        xor_word(v[i], &key[(i & 1u) * WORD]);
+    }
+    uint8_t left = n;
+    for (; left >= WORD; left = (uint8_t)(left - WORD), data += WORD)
+        absorb(v, data);
+    /* The last word: the remaining 0..7 bytes, zeros, and n mod 256 in the top byte (§2). */
+    word_t m;
+    memset(m, 0, WORD);
+    memcpy(m, data, left);
+    m[WORD - 1u] = n;
+    absorb(v, m);
+    v[2][0] ^= FINAL_XOR;
+    sip_rounds(v, D_ROUNDS);
+    memcpy(tag, v[0], WORD);
+    for (uint8_t i = 1; i < 4u; i++)
+        xor_word(tag, v[i]);
+}

@@ -1,0 +1,22 @@
+/*
+ * SipHash-2-4 (J.-P. Aumasson, D. J. Bernstein, "SipHash: a fast short-input PRF", INDOCRYPT 2012):
+ * a keyed 64-bit MAC for short messages, the radio protocol's authentication tag
+ * (docs/radio-protocol.md "Authentication"). Written for the 8-bit AVR: the four 64-bit state words
+ * are byte arrays (little-endian, as the algorithm reads its input), so no 64-bit arithmetic from
+ * libgcc is linked, and the rounds run from a four-entry table instead of unrolled code. No hardware
+ * access: it builds for the AVR and on a host (tests/radio/test_siphash.py checks it against the
+ * reference test vectors, here and in the emulator).
+ */
+#ifndef LEDLOC_SIPHASH_H
+#define LEDLOC_SIPHASH_H
+
+#include <stdint.h>
+
+#define SIPHASH_KEY_LEN 16u /* k0 || k1, each little-endian */
+#define SIPHASH_TAG_LEN 8u  /* the 64-bit output, little-endian */
+
+/* tag = SipHash-2-4(key, data[0, n)). n <= 255. */
+void siphash24(const uint8_t key[SIPHASH_KEY_LEN], const uint8_t *data, uint8_t n,
+               uint8_t tag[SIPHASH_TAG_LEN]);
+
+#endif
