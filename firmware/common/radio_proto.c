@@ -56,15 +56,10 @@ static bool is_request(uint8_t type)
 /* The tag of bytes [0, n) of a message: a reply's covers its request's (session, seq) first. */
 static void tag_of(const uint8_t *key, const radio_msg_t *msg, const uint8_t *buf, uint8_t n, uint8_t *tag)
 {
-    uint8_t in[RADIO_CONTEXT_LEN + RADIO_MAX_MESSAGE];
-    uint8_t c = 0;
-    if (!is_request(buf[RADIO_OFF_TYPE])) {
-        put_u16(&in[0], msg->session);
-        put_u16(&in[2], msg->seq);
-        c = RADIO_CONTEXT_LEN;
-    }
-    memcpy(&in[c], buf, n);
-    siphash24(key, in, (uint8_t)(c + n), tag);
+    uint8_t context[RADIO_CONTEXT_LEN];
+    put_u16(&context[0], msg->session);
+    put_u16(&context[2], msg->seq);
+    siphash24(key, context, is_request(buf[RADIO_OFF_TYPE]) ? 0u : RADIO_CONTEXT_LEN, buf, n, tag);
 }
 
 static uint8_t length_of(uint8_t type)

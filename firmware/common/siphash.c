@@ -43,14 +43,6 @@ static const sip_step_t round_steps[4] PROGMEM = {
     { 2, 1, 2, 1, 1 },
 };
 
-static void rotate_bytes(uint8_t *w, uint8_t k)
-{
-    word_t t;
-    for (uint8_t i = 0; i < WORD; i++)
-        t[(uint8_t)(i + k) & (WORD - 1u)] = w[i];
-    memcpy(w, t, WORD);
-}
-
 static void rotate_bit_left(uint8_t *w)
 {
     uint8_t carry = (uint8_t)(w[WORD - 1u] >> 7);
@@ -91,14 +83,21 @@ static void sip_rounds(word_t v[4], uint8_t rounds)
                 a[i] = (uint8_t)sum;
                 sum >>= 8;
             }
-            rotate_bytes(b, st.bytes);
+            word_t t; /* b rotated left by whole bytes, then by bits; then b = t ^ a */
+            for (uint8_t i = 0; i < WORD; i++)
+                t[(uint8_t)(i + st.bytes) & (WORD - 1u)] = b[i];
             for (int8_t k = st.bits; k > 0; k--)
-                rotate_bit_left(b);
+                rotate_bit_left(t);
             for (int8_t k = st.bits; k < 0; k++)
-                rotate_bit_right(b);
-            xor_word(b, a);
-            if (st.rot32)
-                rotate_bytes(a, WORD / 2u);
+                rotate_bit_right(t);
+            for (uint8_t i = 0; i < WORD; i++)
+                b[i] = (uint8_t)(t[i] ^ a[i]);
+            if (st.rot32) /* a <<<= 32: swap its halves */
+                for (uint8_t i = 0; i < WORD / 2u; i++) {
+                    uint8_t x = a[i];
+                    a[i] = a[i + WORD / 2u];
+                    a[i + WORD / 2u] = x;
+                }
         }
     }
 }
@@ -111,22 +110,27 @@ static void absorb(word_t v[4], const uint8_t *m)
     xor_word(v[0], m);
 }
 
-void siphash24(const uint8_t key[SIPHASH_KEY_LEN], const uint8_t *data, uint8_t n,
-               uint8_t tag[SIPHASH_TAG_LEN])
+void siphash24(const uint8_t key[SIPHASH_KEY_LEN], const uint8_t *head, uint8_t n_head, const uint8_t *data,
+               uint8_t n, uint8_t tag[SIPHASH_TAG_LEN])
 {
     word_t v[4];
+    word_t m;
     for (uint8_t i = 0; i < 4u; i++) {
         memcpy_P(v[i], init_const[i], WORD);
         xor_word(v[i], &key[(i & 1u) * WORD]);
     }
-    uint8_t left = n;
-    for (; left >= WORD; left = (uint8_t)(left - WORD), data += WORD)
-        absorb(v, data);
-    /* The last word: the remaining 0..7 bytes, zeros, and n mod 256 in the top byte (§2). */
-    word_t m;
+    /* Message words as the bytes come (head, then data); the last word holds the remaining 0..7
+     * bytes, zeros, and the length mod 256 in its top byte (§2). */
+    uint8_t total = (uint8_t)(n_head + n);
     memset(m, 0, WORD);
-    memcpy(m, data, left);
-    m[WORD - 1u] = n;
+    for (uint8_t i = 0; i < total; i++) {
+        m[i & (WORD - 1u)] = i < n_head ? head[i] : data[i - n_head];
+        if ((i & (WORD - 1u)) == WORD - 1u) {
+            absorb(v, m);
+            memset(m, 0, WORD);
+        }
+    }
+    m[WORD - 1u] = total;
     absorb(v, m);
     v[2][0] ^= FINAL_XOR;
     sip_rounds(v, D_ROUNDS);

@@ -15,8 +15,9 @@
 #define SIPHASH_KEY_LEN 16u /* k0 || k1, each little-endian */
 #define SIPHASH_TAG_LEN 8u  /* the 64-bit output, little-endian */
 
-/* tag = SipHash-2-4(key, data[0, n)). n <= 255. */
-void siphash24(const uint8_t key[SIPHASH_KEY_LEN], const uint8_t *data, uint8_t n,
-               uint8_t tag[SIPHASH_TAG_LEN]);
+/* tag = SipHash-2-4(key, head[0, n_head) || data[0, n)), n_head + n <= 255. The message comes in two
+ * pieces so that a caller can put a context before a buffer without copying both into a third. */
+void siphash24(const uint8_t key[SIPHASH_KEY_LEN], const uint8_t *head, uint8_t n_head, const uint8_t *data,
+               uint8_t n, uint8_t tag[SIPHASH_TAG_LEN]);
 
 #endif

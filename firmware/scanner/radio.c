@@ -20,6 +20,7 @@ static const uint8_t robot_address[] = BOARD_RADIO_ROBOT_ADDRESS_BYTES;
 _Static_assert(sizeof scanner_address == BOARD_RADIO_ADDRESS_WIDTH && sizeof robot_address == BOARD_RADIO_ADDRESS_WIDTH,
                "scanner: radio addresses must be address_width bytes");
 
+_Static_assert(NRF24_MAX_PAYLOAD >= RADIO_MAX_MESSAGE, "a message is one payload");
 _Static_assert(RADIO_ATTEMPTS >= 1 && RADIO_ATTEMPTS <= 255, "radio request_attempts must be 1..255");
 /* An attempt must leave time to listen after the longest possible transmission of its request. */
 _Static_assert(NRF24_TX_WORST_US < RADIO_REPLY_TIMEOUT_US,
@@ -107,7 +108,8 @@ static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_
                                 bool (*accept)(const radio_msg_t *request, const radio_msg_t *reply),
                                 uint16_t *retries, uint32_t *t_us)
 {
-    uint8_t wire[RADIO_MAX_MESSAGE];
+    /* One buffer for the request and then the replies: a request is encoded anew every attempt. */
+    uint8_t wire[NRF24_MAX_PAYLOAD];
     uint8_t key[RADIO_KEY_LEN];
     radio_stopwatch_t sw;
     uint16_t tries = 0;
@@ -160,9 +162,8 @@ static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_
 
         nrf24_listen();
         while (radio_stopwatch_us(&sw) - attempt_start < RADIO_REPLY_TIMEOUT_US) {
-            uint8_t buf[NRF24_MAX_PAYLOAD];
             uint8_t len, pipe;
-            nrf24_rx_t rx = nrf24_receive(buf, &len, &pipe);
+            nrf24_rx_t rx = nrf24_receive(wire, &len, &pipe);
             if (rx == NRF24_RX_EMPTY) {
                 watchdog_kick(); /* waiting for the reply (scanner/main.c: the watchdog) */
                 _delay_us(RADIO_RX_POLL_US);
@@ -176,7 +177,7 @@ static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_
                 goto done;
             }
             if (rx == NRF24_RX_OK && pipe == NRF24_PIPE_OWN
-                && decode_reply(key, buf, len, first_seq, reply) == RADIO_OK) {
+                && decode_reply(key, wire, len, first_seq, reply) == RADIO_OK) {
                 if (reply->type == RADIO_MSG_EPOCH_REPLY) { /* the robot has reset: ask again at once */
                     robot_epoch = reply->epoch;
                     radio_stats.resyncs++;

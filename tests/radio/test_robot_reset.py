@@ -144,19 +144,20 @@ def crc16_ccitt_false(data: bytes, crc: int = 0xFFFF) -> int:
     return crc
 
 
-def test_a_version_1_request_gets_a_version_1_reply(rig, board, scan_s) -> None:  # noqa: ANN001
-    """docs/radio-protocol.md "Versions": the robot answers in its request's version; version 2 replies
-    carry the reset byte, version 1 replies are the old 29 bytes."""
+@pytest.mark.parametrize("version", [1, 2])
+def test_an_unauthenticated_v1_or_v2_request_is_never_answered(rig, board, version) -> None:  # noqa: ANN001
+    """docs/radio-protocol.md "Versions": versions 1 and 2 had only a CRC-16 over the addresses, which
+    anyone can compute. A well-formed old SAMPLE_REQUEST with a valid check, newer numbers and the
+    right addresses gets no answer from a v3 robot."""
     bench, client = rig
     assert crc16_ccitt_false(b"123456789") == 0x29B1, "the catalogue's check value"
     assert client.require("SAMPLE", timeout=radio_timeout_s(board)).ok
     records = bench.air.records()
     request = next(r for r in reversed(records) if r.sender == RADIO_OF["scanner"] and not r.packet.ack)
-    reply = next(r for r in reversed(records) if r.sender == RADIO_OF["robot"] and not r.packet.ack)
-    assert (reply.packet.payload[0], len(reply.packet.payload)) == (2, 30)
     scanner_address, robot_address = radio_addresses(board)
-    body = bytearray(request.packet.payload[:-2])
-    body[0] = 1  # version 1
+    body = bytearray(request.packet.payload[:8])  # v1/v2 layout: version type session seq frame
+    body[0] = version
+    body[6:8] = (7).to_bytes(2, "little")
     seq = int.from_bytes(body[4:6], "little") + 100  # newer than anything the robot accepted
     body[4:6] = seq.to_bytes(2, "little")
     check = crc16_ccitt_false(scanner_address + robot_address + bytes(body))
@@ -169,10 +170,5 @@ def test_a_version_1_request_gets_a_version_1_reply(rig, board, scan_s) -> None:
     bench.run_for(0.05)
     answers = [r.packet.payload for r in bench.air.records()[before:]
                if r.sender == RADIO_OF["robot"] and not r.packet.ack]
-    # one reply; the scanner's radio is not listening, so the robot's chip retransmits it unacknowledged
-    assert len(set(answers)) == 1, answers
-    answer = answers[0]
-    assert (answer[0], len(answer)) == (1, 29), "a version 1 SAMPLE_REPLY"
-    n = len(answer) - 2
-    want = crc16_ccitt_false(robot_address + scanner_address + answer[:n])
-    assert int.from_bytes(answer[n:], "little") == want, "checked from the robot to the scanner"
+    assert not answers, answers
+    assert client.require("SAMPLE", timeout=radio_timeout_s(board)).ok, "and the next genuine request works"

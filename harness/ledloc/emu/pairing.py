@@ -35,14 +35,16 @@ def provision(bench: Bench, board: str, key: bytes, counter: int = 0) -> None:
     if not 0 <= counter <= last:
         raise PairingError(f"pairing counter {counter} outside 0..{last}")
     bench.write_eeprom(board, firmware.define(PAIRING_H, "PAIRING_EEPROM_KEY"), key)
-    bench.write_eeprom(board, firmware.define(PAIRING_H, "PAIRING_EEPROM_COUNTER"), counter.to_bytes(2, "little"))
+    counter_at = firmware.define(PAIRING_H, "PAIRING_EEPROM_COUNTER")
+    bench.write_eeprom(board, counter_at, counter.to_bytes(2, "little"))
     bench.write_eeprom(board, firmware.define(PAIRING_H, "PAIRING_EEPROM_MARK"),
                        bytes([firmware.define(PAIRING_H, "PAIRING_MARK")]))
 
 
 def counter(bench: Bench, board: str) -> int:
     """A board's pairing counter as its EEPROM holds it now (scanner: session; robot: epoch)."""
-    return int.from_bytes(bench.eeprom(board, firmware.define(PAIRING_H, "PAIRING_EEPROM_COUNTER"), 2), "little")
+    at = firmware.define(PAIRING_H, "PAIRING_EEPROM_COUNTER")
+    return int.from_bytes(bench.eeprom(board, at, 2), "little")
 
 
 def stored_key(bench: Bench, board: str) -> bytes | None:
