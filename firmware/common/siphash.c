@@ -27,41 +27,17 @@ static const uint8_t init_const[4][WORD] PROGMEM = {
  *   v2 += v3; v3 <<<= 16; v3 ^= v2
  *   v0 += v3; v3 <<<= 21; v3 ^= v0
  *   v2 += v1; v1 <<<= 17; v1 ^= v2; v2 <<<= 32
- * A rotation by r bits is one by whole bytes and then at most 3 single bits left or right:
- * 13 = 2 bytes - 3 bits, 16 = 2 bytes, 21 = 3 bytes - 3 bits, 17 = 2 bytes + 1 bit. */
-typedef struct {
-    uint8_t a, b;
-    uint8_t bytes;  /* rotate b left by this many bytes ... */
-    int8_t bits;    /* ... then by this many bits (negative: right) */
-    uint8_t rot32;  /* then rotate a by 32 */
-} sip_step_t;
-
-static const sip_step_t round_steps[4] PROGMEM = {
-    { 0, 1, 2, -3, 1 },
-    { 2, 3, 2, 0, 0 },
-    { 0, 3, 3, -3, 0 },
-    { 2, 1, 2, 1, 1 },
+ * A rotation by r bits moves byte i to bytes i + r/8 and i + r/8 + 1 (mod 8): the 16-bit product
+ * b[i] * 2^(r mod 8) holds both parts (low byte: shifted left, high byte: what spills over), one
+ * hardware MUL per byte on the AVR instead of r mod 8 shift passes (avr-gcc shifts by a constant one
+ * bit per instruction). 13 = 1 byte + 5 bits, 16 = 2 + 0, 21 = 2 + 5, 17 = 2 + 1. */
+enum { STEP_A, STEP_B, STEP_BYTES, STEP_MUL, STEP_ROT32, STEP_FIELDS };
+static const uint8_t round_steps[4][STEP_FIELDS] PROGMEM = {
+    { 0, 1, 1, 1u << 5, 1 },
+    { 2, 3, 2, 1u << 0, 0 },
+    { 0, 3, 2, 1u << 5, 0 },
+    { 2, 1, 2, 1u << 1, 1 },
 };
-
-static void rotate_bit_left(uint8_t *w)
-{
-    uint8_t carry = (uint8_t)(w[WORD - 1u] >> 7);
-    for (uint8_t i = 0; i < WORD; i++) {
-        uint8_t out = (uint8_t)(w[i] >> 7);
-        w[i] = (uint8_t)((uint8_t)(w[i] << 1) | carry);
-        carry = out;
-    }
-}
-
-static void rotate_bit_right(uint8_t *w)
-{
-    uint8_t carry = (uint8_t)(w[0] << 7);
-    for (uint8_t i = WORD; i-- > 0;) {
-        uint8_t out = (uint8_t)(w[i] << 7);
-        w[i] = (uint8_t)((w[i] >> 1) | carry);
-        carry = out;
-    }
-}
 
 static void xor_word(uint8_t *a, const uint8_t *b)
 {
@@ -73,26 +49,26 @@ static void sip_rounds(word_t v[4], uint8_t rounds)
 {
     while (rounds--) {
         for (uint8_t s = 0; s < 4u; s++) {
-            sip_step_t st;
-            memcpy_P(&st, &round_steps[s], sizeof st);
-            uint8_t *a = v[st.a];
-            uint8_t *b = v[st.b];
-            uint16_t sum = 0;
-            for (uint8_t i = 0; i < WORD; i++) { /* a += b, mod 2^64 */
-                sum = (uint16_t)(sum + a[i] + b[i]);
+            const uint8_t *st = round_steps[s];
+            uint8_t *a = v[pgm_read_byte(&st[STEP_A])];
+            uint8_t *b = v[pgm_read_byte(&st[STEP_B])];
+            uint8_t bytes = pgm_read_byte(&st[STEP_BYTES]);
+            uint8_t mul = pgm_read_byte(&st[STEP_MUL]);
+            word_t t; /* b <<< r */
+            memset(t, 0, WORD);
+            uint8_t carry = 0;
+            for (uint8_t i = 0; i < WORD; i++) {
+                uint16_t sum = (uint16_t)(a[i] + b[i] + carry); /* a += b, mod 2^64 */
                 a[i] = (uint8_t)sum;
-                sum >>= 8;
+                carry = (uint8_t)(sum >> 8);
+                uint16_t spread = (uint16_t)(b[i] * mul);
+                uint8_t j = (uint8_t)(i + bytes) & (WORD - 1u);
+                t[j] |= (uint8_t)spread;
+                t[(uint8_t)(j + 1u) & (WORD - 1u)] |= (uint8_t)(spread >> 8);
             }
-            word_t t; /* b rotated left by whole bytes, then by bits; then b = t ^ a */
-            for (uint8_t i = 0; i < WORD; i++)
-                t[(uint8_t)(i + st.bytes) & (WORD - 1u)] = b[i];
-            for (int8_t k = st.bits; k > 0; k--)
-                rotate_bit_left(t);
-            for (int8_t k = st.bits; k < 0; k++)
-                rotate_bit_right(t);
-            for (uint8_t i = 0; i < WORD; i++)
+            for (uint8_t i = 0; i < WORD; i++) /* b = (b <<< r) ^ a */
                 b[i] = (uint8_t)(t[i] ^ a[i]);
-            if (st.rot32) /* a <<<= 32: swap its halves */
+            if (pgm_read_byte(&st[STEP_ROT32])) /* a <<<= 32: swap its halves */
                 for (uint8_t i = 0; i < WORD / 2u; i++) {
                     uint8_t x = a[i];
                     a[i] = a[i + WORD / 2u];
