@@ -12,12 +12,14 @@ static uint16_t counter(void)
     return eeprom_read_word((const uint16_t *)EE(PAIRING_EEPROM_COUNTER));
 }
 
-bool pairing_key(uint8_t key[RADIO_KEY_LEN])
+bool pairing_paired(void)
 {
-    if (eeprom_read_byte(EE(PAIRING_EEPROM_MARK)) != PAIRING_MARK || counter() > PAIRING_COUNTER_LAST)
-        return false;
-    eeprom_read_block(key, EE(PAIRING_EEPROM_KEY), RADIO_KEY_LEN);
-    return true;
+    return eeprom_read_byte(EE(PAIRING_EEPROM_MARK)) == PAIRING_MARK && counter() <= PAIRING_COUNTER_LAST;
+}
+
+uint8_t pairing_key_byte(uint8_t i)
+{
+    return eeprom_read_byte(EE(PAIRING_EEPROM_KEY + i));
 }
 
 void pairing_store(const uint8_t key[RADIO_KEY_LEN])

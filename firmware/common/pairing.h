@@ -25,8 +25,11 @@
  * until it is paired again (a new key, and the counter back at 0). */
 #define PAIRING_COUNTER_LAST   0xFFFEu
 
-/* True, with the key in key[], if the board is paired (and its counter not used up). */
-bool pairing_key(uint8_t key[RADIO_KEY_LEN]);
+/* True if the board is paired (a key stored, and its counter not used up). */
+bool pairing_paired(void);
+
+/* The key's byte i, read from EEPROM (a siphash_key_fn: the key is never copied to RAM). */
+uint8_t pairing_key_byte(uint8_t i);
 
 /* Store a new key and set the counter to 0 (every message under the old key is void). */
 void pairing_store(const uint8_t key[RADIO_KEY_LEN]);

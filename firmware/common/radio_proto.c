@@ -54,11 +54,12 @@ static bool is_request(uint8_t type)
 }
 
 /* The tag of bytes [0, n) of a message: a reply's covers its request's (session, seq) first. */
-static void tag_of(const uint8_t *key, const radio_msg_t *msg, const uint8_t *buf, uint8_t n, uint8_t *tag)
+static void tag_of(siphash_key_fn key, uint16_t session, uint16_t seq, const uint8_t *buf, uint8_t n,
+                   uint8_t *tag)
 {
     uint8_t context[RADIO_CONTEXT_LEN];
-    put_u16(&context[0], msg->session);
-    put_u16(&context[2], msg->seq);
+    put_u16(&context[0], session);
+    put_u16(&context[2], seq);
     siphash24(key, context, is_request(buf[RADIO_OFF_TYPE]) ? 0u : RADIO_CONTEXT_LEN, buf, n, tag);
 }
 
@@ -99,7 +100,7 @@ static uint8_t sensor_mask(uint8_t sensors)
 static bool body_valid(const radio_msg_t *msg)
 {
     switch (msg->type) {
-    case RADIO_MSG_SAMPLE_REQUEST:
+    case RADIO_MSG_SAMPLE_REQUEST: /* requests: any value */
     case RADIO_MSG_CALIBRATE:
     case RADIO_MSG_EPOCH_REPLY:
         return true;
@@ -119,28 +120,38 @@ static bool body_valid(const radio_msg_t *msg)
     }
 }
 
-uint8_t radio_proto_encode(const uint8_t key[RADIO_KEY_LEN], const radio_msg_t *msg, uint8_t *buf)
+/* Write the tag after bytes [0, len - RADIO_TAG_LEN) of buf; returns len. */
+static uint8_t seal(siphash_key_fn key, uint16_t session, uint16_t seq, uint8_t *buf, uint8_t len)
+{
+    uint8_t n = (uint8_t)(len - RADIO_TAG_LEN);
+    tag_of(key, session, seq, buf, n, &buf[n]);
+    return len;
+}
+
+uint8_t radio_proto_encode_request(siphash_key_fn key, const radio_request_t *req, uint8_t *buf)
+{
+    if (!is_request(req->type))
+        return 0;
+    buf[RADIO_OFF_VERSION] = RADIO_PROTO_VERSION;
+    buf[RADIO_OFF_TYPE] = req->type;
+    put_u16(&buf[RADIO_OFF_SESSION], req->session);
+    put_u16(&buf[RADIO_OFF_SEQ], req->seq);
+    put_u16(&buf[RADIO_OFF_EPOCH], req->epoch);
+    put_u16(&buf[OFF_REQ_VALUE], req->value);
+    return seal(key, 0, 0, buf, length_of(req->type));
+}
+
+uint8_t radio_proto_encode(siphash_key_fn key, const radio_msg_t *msg, uint8_t *buf)
 {
     uint8_t len = length_of(msg->type);
-    if (len == 0 || !body_valid(msg))
+    if (len == 0 || is_request(msg->type) || !body_valid(msg))
         return 0;
 
     memset(buf, 0, len);
     buf[RADIO_OFF_VERSION] = RADIO_PROTO_VERSION;
     buf[RADIO_OFF_TYPE] = msg->type;
-    if (is_request(msg->type)) {
-        put_u16(&buf[RADIO_OFF_SESSION], msg->session);
-        put_u16(&buf[RADIO_OFF_SEQ], msg->seq);
-        put_u16(&buf[RADIO_OFF_EPOCH], msg->epoch);
-    }
 
     switch (msg->type) {
-    case RADIO_MSG_SAMPLE_REQUEST:
-        put_u16(&buf[OFF_REQ_VALUE], msg->u.sample_request.frame);
-        break;
-    case RADIO_MSG_CALIBRATE:
-        put_u16(&buf[OFF_REQ_VALUE], msg->u.calibrate.step);
-        break;
     case RADIO_MSG_SAMPLE_REPLY: {
         const radio_sample_reply_t *r = &msg->u.sample_reply;
         put_u16(&buf[OFF_SR_FRAME], r->frame);
@@ -166,33 +177,29 @@ uint8_t radio_proto_encode(const uint8_t key[RADIO_KEY_LEN], const radio_msg_t *
         put_u16(&buf[OFF_ER_EPOCH], msg->epoch);
         break;
     }
-
-    uint8_t n = (uint8_t)(len - RADIO_TAG_LEN);
-    tag_of(key, msg, buf, n, &buf[n]);
-    return len;
+    return seal(key, msg->session, msg->seq, buf, len);
 }
 
-radio_result_t radio_proto_decode(const uint8_t key[RADIO_KEY_LEN], const uint8_t *buf, uint8_t len,
-                                  radio_msg_t *msg)
+radio_result_t radio_proto_check(siphash_key_fn key, const uint8_t *buf, uint8_t len, uint16_t session,
+                                 uint16_t seq)
 {
     if (len < RADIO_REPLY_HEADER_LEN + RADIO_TAG_LEN || len > RADIO_MAX_MESSAGE)
         return RADIO_ERR_LENGTH;
-    /* The tag first: nothing of a message that does not check is looked at. Every byte of the tag is
-     * compared (no early exit), so the time taken tells nothing about how much of a guess was right. */
+    /* Every byte of the tag is compared (no early exit), so the time taken tells nothing about how
+     * much of a guess was right. */
     uint8_t n = (uint8_t)(len - RADIO_TAG_LEN);
     uint8_t tag[RADIO_TAG_LEN];
-    tag_of(key, msg, buf, n, tag);
+    tag_of(key, session, seq, buf, n, tag);
     uint8_t diff = 0;
     for (uint8_t i = 0; i < RADIO_TAG_LEN; i++)
         diff |= (uint8_t)(tag[i] ^ buf[n + i]);
-    if (diff)
-        return RADIO_ERR_TAG;
+    return diff ? RADIO_ERR_TAG : RADIO_OK;
+}
 
-    uint16_t session = msg->session, seq = msg->seq;
+radio_result_t radio_proto_parse(const uint8_t *buf, uint8_t len, radio_msg_t *msg)
+{
     memset(msg, 0, sizeof *msg);
     msg->type = buf[RADIO_OFF_TYPE];
-    msg->session = session;
-    msg->seq = seq;
     if (buf[RADIO_OFF_VERSION] != RADIO_PROTO_VERSION)
         return RADIO_ERR_VERSION;
     uint8_t expected = length_of(msg->type);

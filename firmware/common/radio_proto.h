@@ -25,6 +25,8 @@
 #ifndef LEDLOC_RADIO_PROTO_H
 #define LEDLOC_RADIO_PROTO_H
 
+#include "siphash.h"
+
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -120,17 +122,33 @@ typedef enum {
     RADIO_ERR_FIELD,   /* a field out of range (sensor count, level, padding, reserved bits) */
 } radio_result_t;
 
-/* The message's wire form in buf (RADIO_MAX_MESSAGE bytes), tagged under key. A reply's tag covers
- * msg->session and msg->seq (its request's), which are not sent. Returns its length, or 0 if msg is
- * not encodable (unknown type, field out of range). */
-uint8_t radio_proto_encode(const uint8_t key[RADIO_KEY_LEN], const radio_msg_t *msg, uint8_t *buf);
+/* A request as the scanner builds it: SAMPLE_REQUEST's value is the frame, CALIBRATE's the step. */
+typedef struct {
+    uint8_t type;
+    uint16_t session;
+    uint16_t seq;
+    uint16_t epoch;
+    uint16_t value;
+} radio_request_t;
 
-/* Parse and check a received message under key. For a reply, *msg's session and seq must be set
- * beforehand to the request it may answer: the tag is checked under them. The tag is checked before
- * anything else is read. On RADIO_OK every field of *msg is valid; on RADIO_ERR_VERSION / _TYPE /
- * _FIELD the tag passed. */
-radio_result_t radio_proto_decode(const uint8_t key[RADIO_KEY_LEN], const uint8_t *buf, uint8_t len,
-                                  radio_msg_t *msg);
+/* The request's wire form in buf (RADIO_MAX_MESSAGE bytes), tagged under key. Returns its length, or
+ * 0 if it is not a request type. (The scanner's only encoder: it never builds a radio_msg_t.) */
+uint8_t radio_proto_encode_request(siphash_key_fn key, const radio_request_t *req, uint8_t *buf);
+
+/* A reply's wire form in buf, tagged under key; its tag covers msg->session and msg->seq (its
+ * request's), which are not sent. Returns its length, or 0 if msg is not an encodable reply (a
+ * request type, unknown type, field out of range). */
+uint8_t radio_proto_encode(siphash_key_fn key, const radio_msg_t *msg, uint8_t *buf);
+
+/* Is a received payload authentic: a length a message can have and a tag that checks under key?
+ * (session, seq) is the request a reply may answer (its tag's context); ignored for a request. Only
+ * RADIO_OK, RADIO_ERR_LENGTH or RADIO_ERR_TAG. Nothing else of a payload is read before this. */
+radio_result_t radio_proto_check(siphash_key_fn key, const uint8_t *buf, uint8_t len, uint16_t session,
+                                 uint16_t seq);
+
+/* Parse a payload that radio_proto_check passed. On RADIO_OK every field of *msg is valid; a reply's
+ * session and seq are not on the air (the caller knows them: the ones it checked under). */
+radio_result_t radio_proto_parse(const uint8_t *buf, uint8_t len, radio_msg_t *msg);
 
 /* True if (session, seq) comes after (last_session, last_seq): a different session counts if it is
  * ahead of the last one, the same session if seq is ahead of the last seq; "ahead" is by 1 .. 2^15 - 1

@@ -52,22 +52,24 @@ static void sip_rounds(word_t v[4], uint8_t rounds)
             const uint8_t *st = round_steps[s];
             uint8_t *a = v[pgm_read_byte(&st[STEP_A])];
             uint8_t *b = v[pgm_read_byte(&st[STEP_B])];
-            uint8_t bytes = pgm_read_byte(&st[STEP_BYTES]);
             uint8_t mul = pgm_read_byte(&st[STEP_MUL]);
-            word_t t; /* b <<< r */
-            memset(t, 0, WORD);
-            uint8_t carry = 0;
+            uint8_t carry = 0, spill = 0;
             for (uint8_t i = 0; i < WORD; i++) {
                 uint16_t sum = (uint16_t)(a[i] + b[i] + carry); /* a += b, mod 2^64 */
                 a[i] = (uint8_t)sum;
                 carry = (uint8_t)(sum >> 8);
-                uint16_t spread = (uint16_t)(b[i] * mul);
-                uint8_t j = (uint8_t)(i + bytes) & (WORD - 1u);
-                t[j] |= (uint8_t)spread;
-                t[(uint8_t)(j + 1u) & (WORD - 1u)] |= (uint8_t)(spread >> 8);
+                uint16_t spread = (uint16_t)(b[i] * mul); /* b <<<= r mod 8, in place */
+                b[i] = (uint8_t)((uint8_t)spread | spill);
+                spill = (uint8_t)(spread >> 8);
             }
-            for (uint8_t i = 0; i < WORD; i++) /* b = (b <<< r) ^ a */
-                b[i] = (uint8_t)(t[i] ^ a[i]);
+            b[0] |= spill;
+            for (uint8_t k = pgm_read_byte(&st[STEP_BYTES]); k > 0; k--) { /* b <<<= 8, in place */
+                uint8_t top = b[WORD - 1u];
+                for (uint8_t i = WORD - 1u; i > 0; i--)
+                    b[i] = b[i - 1u];
+                b[0] = top;
+            }
+            xor_word(b, a); /* b ^= a */
             if (pgm_read_byte(&st[STEP_ROT32])) /* a <<<= 32: swap its halves */
                 for (uint8_t i = 0; i < WORD / 2u; i++) {
                     uint8_t x = a[i];
@@ -78,37 +80,48 @@ static void sip_rounds(word_t v[4], uint8_t rounds)
     }
 }
 
-/* §2 "Compression": v3 ^= m; c rounds; v0 ^= m. */
-static void absorb(word_t v[4], const uint8_t *m)
+/* Byte i of the padded message (§2): head || data, zeros, and in the top byte of the last word
+ * (the one that holds byte `total`) the length mod 256. */
+typedef struct {
+    const uint8_t *head;
+    const uint8_t *data;
+    uint8_t n_head;
+    uint8_t total;
+} sip_input_t;
+
+static uint8_t input_byte(const sip_input_t *in, uint8_t i)
 {
-    xor_word(v[3], m);
-    sip_rounds(v, C_ROUNDS);
-    xor_word(v[0], m);
+    if ((i | (WORD - 1u)) == (in->total | (WORD - 1u)) && (i & (WORD - 1u)) == WORD - 1u)
+        return in->total;
+    if (i >= in->total)
+        return 0;
+    return i < in->n_head ? in->head[i] : in->data[i - in->n_head];
 }
 
-void siphash24(const uint8_t key[SIPHASH_KEY_LEN], const uint8_t *head, uint8_t n_head, const uint8_t *data,
-               uint8_t n, uint8_t tag[SIPHASH_TAG_LEN])
+/* v[w] ^= message word `word` (w = 3 before the rounds, 0 after: §2 "Compression"). */
+static void xor_input(uint8_t *v, const sip_input_t *in, uint8_t word)
+{
+    for (uint8_t k = 0; k < WORD; k++)
+        v[k] ^= input_byte(in, (uint8_t)(word * WORD + k));
+}
+
+void siphash24(siphash_key_fn key, const uint8_t *head, uint8_t n_head, const uint8_t *data, uint8_t n,
+               uint8_t tag[SIPHASH_TAG_LEN])
 {
     word_t v[4];
-    word_t m;
     for (uint8_t i = 0; i < 4u; i++) {
         memcpy_P(v[i], init_const[i], WORD);
-        xor_word(v[i], &key[(i & 1u) * WORD]);
+        for (uint8_t k = 0; k < WORD; k++)
+            v[i][k] ^= key((uint8_t)((i & 1u) * WORD + k));
     }
-    /* Message words as the bytes come (head, then data); the last word holds the remaining 0..7
-     * bytes, zeros, and the length mod 256 in its top byte (§2). */
-    uint8_t total = (uint8_t)(n_head + n);
-    memset(m, 0, WORD);
-    for (uint8_t i = 0; i < total; i++) {
-        m[i & (WORD - 1u)] = i < n_head ? head[i] : data[i - n_head];
-        if ((i & (WORD - 1u)) == WORD - 1u) {
-            absorb(v, m);
-            memset(m, 0, WORD);
-        }
+    sip_input_t in = { head, data, n_head, (uint8_t)(n_head + n) };
+    uint8_t words = (uint8_t)(in.total / WORD + 1u); /* the last one holds the length */
+    for (uint8_t w = 0; w < words; w++) {             /* §2 "Compression": v3 ^= m; c rounds; v0 ^= m */
+        xor_input(v[3], &in, w);
+        sip_rounds(v, C_ROUNDS);
+        xor_input(v[0], &in, w);
     }
-    m[WORD - 1u] = total;
-    absorb(v, m);
-    v[2][0] ^= FINAL_XOR;
+    v[2][0] ^= FINAL_XOR; /* §2 "Finalization" */
     sip_rounds(v, D_ROUNDS);
     memcpy(tag, v[0], WORD);
     for (uint8_t i = 1; i < 4u; i++)

@@ -15,9 +15,14 @@
 #define SIPHASH_KEY_LEN 16u /* k0 || k1, each little-endian */
 #define SIPHASH_TAG_LEN 8u  /* the 64-bit output, little-endian */
 
+/* The key's byte i (0..15: k0 then k1, each little-endian). The key is read through this function
+ * once per MAC, straight into SipHash's state, so a caller can keep it where it lives (the radio's:
+ * EEPROM) and no copy of it ever sits in RAM or on the stack. */
+typedef uint8_t (*siphash_key_fn)(uint8_t i);
+
 /* tag = SipHash-2-4(key, head[0, n_head) || data[0, n)), n_head + n <= 255. The message comes in two
  * pieces so that a caller can put a context before a buffer without copying both into a third. */
-void siphash24(const uint8_t key[SIPHASH_KEY_LEN], const uint8_t *head, uint8_t n_head, const uint8_t *data,
-               uint8_t n, uint8_t tag[SIPHASH_TAG_LEN]);
+void siphash24(siphash_key_fn key, const uint8_t *head, uint8_t n_head, const uint8_t *data, uint8_t n,
+               uint8_t tag[SIPHASH_TAG_LEN]);
 
 #endif

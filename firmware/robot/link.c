@@ -94,12 +94,12 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
 static bool handle(const uint8_t *buf, uint8_t len, uint8_t pipe)
 {
     radio_msg_t request, reply;
-    uint8_t key[RADIO_KEY_LEN];
-    if (!pairing_key(key)) {
+    if (!pairing_paired()) {
         link_stats.unpaired++; /* nothing can be checked without the key: refused, no answer */
         return true;
     }
-    if (pipe != NRF24_PIPE_OWN || radio_proto_decode(key, buf, len, &request) != RADIO_OK
+    if (pipe != NRF24_PIPE_OWN || radio_proto_check(pairing_key_byte, buf, len, 0, 0) != RADIO_OK
+        || radio_proto_parse(buf, len, &request) != RADIO_OK
         || (request.type != RADIO_MSG_SAMPLE_REQUEST && request.type != RADIO_MSG_CALIBRATE)) {
         link_stats.rejected++;
         return true;
@@ -124,7 +124,7 @@ static bool handle(const uint8_t *buf, uint8_t len, uint8_t pipe)
     }
 
     uint8_t wire[RADIO_MAX_MESSAGE];
-    uint8_t n = radio_proto_encode(key, &reply, wire);
+    uint8_t n = radio_proto_encode(pairing_key_byte, &reply, wire);
 
     /* PTX for one payload (nrf24_send leaves RX itself), then back to RX. If the reply is lost the
      * scanner asks again with a new sequence number, which is then fresh. */

@@ -4,6 +4,7 @@
 #include "board.h"
 #include "nrf24.h"
 #include "pairing.h"
+#include "progmem.h"
 #include "radio_proto.h"
 #include "radio_time.h"
 #include "watchdog.h"
@@ -15,12 +16,12 @@
 #error "scanner: the board's [radio] section must give scanner_address and robot_address"
 #endif
 
-static const uint8_t scanner_address[] = BOARD_RADIO_SCANNER_ADDRESS_BYTES;
-static const uint8_t robot_address[] = BOARD_RADIO_ROBOT_ADDRESS_BYTES;
+/* In flash: copied to the stack only while the chip is configured (RAM is the scanner's scarcest). */
+static const uint8_t scanner_address[] PROGMEM = BOARD_RADIO_SCANNER_ADDRESS_BYTES;
+static const uint8_t robot_address[] PROGMEM = BOARD_RADIO_ROBOT_ADDRESS_BYTES;
 _Static_assert(sizeof scanner_address == BOARD_RADIO_ADDRESS_WIDTH && sizeof robot_address == BOARD_RADIO_ADDRESS_WIDTH,
                "scanner: radio addresses must be address_width bytes");
 
-_Static_assert(NRF24_MAX_PAYLOAD >= RADIO_MAX_MESSAGE, "a message is one payload");
 _Static_assert(RADIO_ATTEMPTS >= 1 && RADIO_ATTEMPTS <= 255, "radio request_attempts must be 1..255");
 /* An attempt must leave time to listen after the longest possible transmission of its request. */
 _Static_assert(NRF24_TX_WORST_US < RADIO_REPLY_TIMEOUT_US,
@@ -42,7 +43,10 @@ static nrf24_err_t last_err = NRF24_ERR_NO_RESPONSE;
 static bool bring_up(void)
 {
     /* The scanner has no IRQ line: every flag is polled, none drives the pin (PS §9.1 CONFIG). */
-    last_err = nrf24_init(scanner_address, robot_address, NRF24_IRQ_MASK_ALL);
+    uint8_t own[BOARD_RADIO_ADDRESS_WIDTH], peer[BOARD_RADIO_ADDRESS_WIDTH];
+    memcpy_P(own, scanner_address, sizeof own);
+    memcpy_P(peer, robot_address, sizeof peer);
+    last_err = nrf24_init(own, peer, NRF24_IRQ_MASK_ALL);
     up = last_err == NRF24_OK;
     return up;
 }
@@ -82,35 +86,50 @@ void radio_pair(const uint8_t key[RADIO_KEY_LEN])
 
 bool radio_paired(void)
 {
-    uint8_t key[RADIO_KEY_LEN];
-    return pairing_key(key);
+    return pairing_paired();
 }
 
-/* Decode a payload as the reply to one of this exchange's requests (seq first .. current, newest
- * first): its tag checks only under the (session, seq) it answers. */
-static radio_result_t decode_reply(const uint8_t *key, const uint8_t *buf, uint8_t len, uint16_t first_seq,
-                                   radio_msg_t *reply)
+/* One buffer for the request, the payloads received and the reply they are parsed into: the MAC,
+ * the deepest stretch of the scanner's stack (LOC -> scan -> exchange -> SipHash), then runs with a
+ * single 32-byte buffer live instead of two. */
+typedef union {
+    uint8_t wire[NRF24_MAX_PAYLOAD];
+    radio_msg_t msg;
+} radio_slot_t;
+_Static_assert(NRF24_MAX_PAYLOAD >= RADIO_MAX_MESSAGE, "a message is one payload");
+
+/* Parse an authentic payload in place: from a copy on this frame, which exists only now, after the
+ * MAC (noinline: else the copy's room would be taken in the caller's frame, for the MAC too). */
+static __attribute__((noinline)) radio_result_t parse_in_place(radio_slot_t *slot, uint8_t len, uint16_t s)
+{
+    uint8_t copy[RADIO_MAX_MESSAGE];
+    memcpy(copy, slot->wire, len);
+    radio_result_t r = radio_proto_parse(copy, len, &slot->msg);
+    slot->msg.session = session;
+    slot->msg.seq = s;
+    return r;
+}
+
+/* Decode the payload in the slot as the reply to one of this exchange's requests (seq first ..
+ * current, newest first): its tag checks only under the (session, seq) it answers. */
+static radio_result_t decode_reply(radio_slot_t *slot, uint8_t len, uint16_t first_seq)
 {
     uint16_t s = seq;
-    for (;;) {
-        reply->session = session;
-        reply->seq = s;
-        radio_result_t r = radio_proto_decode(key, buf, len, reply);
-        if (r != RADIO_ERR_TAG || s == first_seq)
-            return r;
+    radio_result_t r;
+    while ((r = radio_proto_check(pairing_key_byte, slot->wire, len, session, s)) == RADIO_ERR_TAG
+           && s != first_seq)
         s--;
-    }
+    return r == RADIO_OK ? parse_in_place(slot, len, s) : r;
 }
 
 /* Send *request (session and sequence filled in here) until a reply of reply_type that `accept`
  * takes arrives. *retries and *t_us as in radio.h. */
-static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_msg_t *reply,
-                                bool (*accept)(const radio_msg_t *request, const radio_msg_t *reply),
+static radio_outcome_t exchange(radio_request_t *request, uint8_t reply_type, radio_slot_t *slot,
+                                bool (*accept)(const radio_request_t *request, const radio_msg_t *reply),
                                 uint16_t *retries, uint32_t *t_us)
 {
-    /* One buffer for the request and then the replies: a request is encoded anew every attempt. */
-    uint8_t wire[NRF24_MAX_PAYLOAD];
-    uint8_t key[RADIO_KEY_LEN];
+    uint8_t *wire = slot->wire; /* a request is encoded anew every attempt */
+    const radio_msg_t *reply = &slot->msg;
     radio_stopwatch_t sw;
     uint16_t tries = 0;
     bool resync = false;
@@ -118,7 +137,7 @@ static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_
 
     radio_stats.exchanges++;
     radio_stopwatch_start(&sw);
-    if (!pairing_key(key)) {
+    if (!pairing_paired()) {
         outcome = RADIO_UNPAIRED;
         goto done;
     }
@@ -143,7 +162,7 @@ static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_
         request->session = session;
         request->seq = seq;
         request->epoch = robot_epoch;
-        uint8_t n = radio_proto_encode(key, request, wire);
+        uint8_t n = radio_proto_encode_request(pairing_key_byte, request, wire);
         if (n == 0) /* a request this code built wrongly: no point in retrying */
             break;
 
@@ -177,7 +196,7 @@ static radio_outcome_t exchange(radio_msg_t *request, uint8_t reply_type, radio_
                 goto done;
             }
             if (rx == NRF24_RX_OK && pipe == NRF24_PIPE_OWN
-                && decode_reply(key, wire, len, first_seq, reply) == RADIO_OK) {
+                && decode_reply(slot, len, first_seq) == RADIO_OK) {
                 if (reply->type == RADIO_MSG_EPOCH_REPLY) { /* the robot has reset: ask again at once */
                     robot_epoch = reply->epoch;
                     radio_stats.resyncs++;
@@ -214,13 +233,13 @@ static bool sensors_expected(uint8_t sensors)
 #endif
 }
 
-static bool accept_sample(const radio_msg_t *request, const radio_msg_t *reply)
+static bool accept_sample(const radio_request_t *request, const radio_msg_t *reply)
 {
-    return reply->u.sample_reply.frame == request->u.sample_request.frame
+    return reply->u.sample_reply.frame == request->value
            && sensors_expected(reply->u.sample_reply.sensors);
 }
 
-static bool accept_cal(const radio_msg_t *request, const radio_msg_t *reply)
+static bool accept_cal(const radio_request_t *request, const radio_msg_t *reply)
 {
     (void)request;
     return sensors_expected(reply->u.cal_reply.sensors);
@@ -228,16 +247,14 @@ static bool accept_cal(const radio_msg_t *request, const radio_msg_t *reply)
 
 radio_outcome_t radio_sample(uint16_t frame, radio_reply_t *out)
 {
-    radio_msg_t request, reply;
-    memset(&request, 0, sizeof request);
+    radio_request_t request = { .type = RADIO_MSG_SAMPLE_REQUEST, .value = frame };
+    radio_slot_t slot;
     memset(out, 0, sizeof *out);
-    request.type = RADIO_MSG_SAMPLE_REQUEST;
-    request.u.sample_request.frame = frame;
 
-    radio_outcome_t outcome = exchange(&request, RADIO_MSG_SAMPLE_REPLY, &reply, accept_sample,
+    radio_outcome_t outcome = exchange(&request, RADIO_MSG_SAMPLE_REPLY, &slot, accept_sample,
                                        &out->retries, &out->t_us);
     if (outcome == RADIO_DONE) {
-        const radio_sample_reply_t *r = &reply.u.sample_reply;
+        const radio_sample_reply_t *r = &slot.msg.u.sample_reply;
         out->frame = r->frame;
         out->lit_bits = r->lit;
         out->sensors = r->sensors;
@@ -250,16 +267,14 @@ radio_outcome_t radio_sample(uint16_t frame, radio_reply_t *out)
 
 radio_outcome_t radio_calibrate(uint16_t step, radio_cal_t *out)
 {
-    radio_msg_t request, reply;
-    memset(&request, 0, sizeof request);
+    radio_request_t request = { .type = RADIO_MSG_CALIBRATE, .value = step };
+    radio_slot_t slot;
     memset(out, 0, sizeof *out);
-    request.type = RADIO_MSG_CALIBRATE;
-    request.u.calibrate.step = step;
 
-    radio_outcome_t outcome = exchange(&request, RADIO_MSG_CAL_REPLY, &reply, accept_cal, &out->retries,
+    radio_outcome_t outcome = exchange(&request, RADIO_MSG_CAL_REPLY, &slot, accept_cal, &out->retries,
                                        &out->t_us);
     if (outcome == RADIO_DONE) {
-        const radio_cal_reply_t *r = &reply.u.cal_reply;
+        const radio_cal_reply_t *r = &slot.msg.u.cal_reply;
         out->cal = r->cal;
         out->sensors = r->sensors;
         out->step = r->step;

@@ -50,7 +50,13 @@ static void put_dec(uint16_t v)
         uart_putc((uint8_t)buf[--n]);
 }
 
-static uint16_t cycles_of(const uint8_t *key, const uint8_t *msg, uint8_t n, uint8_t *tag)
+/* The reference key 00 01 .. 0f. */
+static uint8_t key_byte(uint8_t i)
+{
+    return i;
+}
+
+static uint16_t cycles_of(const uint8_t *msg, uint8_t n, uint8_t *tag)
 {
     cli();
     TCCR1A = 0;
@@ -58,7 +64,7 @@ static uint16_t cycles_of(const uint8_t *key, const uint8_t *msg, uint8_t n, uin
     TCCR1B = TIMER1_CLK_1;
     uint16_t empty = TCNT1; /* the cost of starting and reading the timer */
     TCNT1 = 0;
-    siphash24(key, msg, 0, msg, n, tag);
+    siphash24(key_byte, msg, 0, msg, n, tag);
     uint16_t spent = TCNT1;
     TCCR1B = 0;
     sei();
@@ -67,9 +73,7 @@ static uint16_t cycles_of(const uint8_t *key, const uint8_t *msg, uint8_t n, uin
 
 int main(void)
 {
-    uint8_t key[SIPHASH_KEY_LEN], msg[VECTORS], tag[SIPHASH_TAG_LEN];
-    for (uint8_t i = 0; i < SIPHASH_KEY_LEN; i++)
-        key[i] = i;
+    uint8_t msg[VECTORS], tag[SIPHASH_TAG_LEN];
     for (uint8_t i = 0; i < VECTORS; i++)
         msg[i] = i;
     uart_init();
@@ -77,7 +81,7 @@ int main(void)
     for (uint8_t n = 0; n < VECTORS; n++) {
         /* head and data split differently per n: the two-piece input must not change the MAC */
         uint8_t head = (uint8_t)(n % 5u);
-        siphash24(key, msg, head, msg + head, (uint8_t)(n - head), tag);
+        siphash24(key_byte, msg, head, msg + head, (uint8_t)(n - head), tag);
         put_str("V ");
         put_dec(n);
         uart_putc(' ');
@@ -89,7 +93,7 @@ int main(void)
         put_str("C ");
         put_dec(timed_lengths[k]);
         uart_putc(' ');
-        put_dec(cycles_of(key, msg, timed_lengths[k], tag));
+        put_dec(cycles_of(msg, timed_lengths[k], tag));
         put_str("\r\n");
     }
     put_str("END\r\n");

@@ -41,9 +41,12 @@ def host_siphash(tmp_path_factory: pytest.TempPathFactory) -> ctypes.CDLL:
     return ctypes.CDLL(str(lib))
 
 
+KEY_FN = ctypes.CFUNCTYPE(ctypes.c_uint8, ctypes.c_uint8)
+
+
 def host_mac(lib: ctypes.CDLL, key: bytes, head: bytes, data: bytes) -> bytes:
     tag = ctypes.create_string_buffer(8)
-    lib.siphash24(key, head, len(head), data, len(data), tag)
+    lib.siphash24(KEY_FN(lambda i: key[i]), head, len(head), data, len(data), tag)
     return tag.raw
 
 

@@ -23,7 +23,9 @@ from ledloc.runs.environment import Environment
 # The device prints coordinates with three decimals and headings with two, computes in IEEE float:
 POSITION_TOLERANCE = 2e-3  # pitches
 HEADING_TOLERANCE_DEG = 0.02
-REFRESH_ALLOWANCE = 1  # display_sync waits at most one refresh period per frame
+# Per frame, show_and_sample first fills the back buffer (display_show_held: well under one refresh
+# period) and then display_sync waits at most one refresh period for the swap: two in all.
+REFRESH_ALLOWANCE = 2
 BOUND_SEARCH_PITCHES = 8.0  # the reach of one LED is looked for within this lateral offset
 BISECTIONS = 60
 
