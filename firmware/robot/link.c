@@ -39,6 +39,18 @@ void link_init(void)
     epoch = pairing_advance();
 }
 
+void link_pair(const uint8_t key[RADIO_KEY_LEN])
+{
+    pairing_store(key);
+    link_init(); /* epoch 1 under the new key */
+    have_last = false;
+}
+
+uint16_t link_epoch(void)
+{
+    return epoch;
+}
+
 
 nrf24_err_t link_start(void)
 {

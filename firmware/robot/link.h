@@ -27,6 +27,10 @@ typedef enum {
 /* Boot: advance the epoch (common/pairing.h). Once, before link_start. */
 void link_init(void);
 
+/* Host PAIR: store the pair's new key; the epoch starts over under it. */
+void link_pair(const uint8_t key[RADIO_KEY_LEN]);
+uint16_t link_epoch(void);
+
 /* Configure the radio (own address = robot, peer = scanner; IRQ pin = RX_DR only) and enter RX. */
 nrf24_err_t link_start(void);
 

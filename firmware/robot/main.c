@@ -35,9 +35,11 @@
  * (nrf24_alive) and starts over if the chip has lost its configuration at the end of its reset.
  */
 #include "board.h"
+#include "host.h"
 #include "ldr.h"
 #include "link.h"
 #include "nrf24.h"
+#include "uart.h"
 #include "watchdog.h"
 
 #include <avr/interrupt.h>
@@ -197,14 +199,17 @@ static void wdt_arm(uint8_t wdp)
     watchdog_set((uint8_t)(_BV(WDE) | _BV(WDIE) | wdp));
 }
 
-/* Power-down until an interrupt, unless `work` or the watchdog's flag (read with interrupts off; a
- * watchdog interrupt not yet handled must not be slept through, see main) is already true. The
- * instruction after SEI (here SLEEP) runs before any pending interrupt, so an interrupt arriving
- * after the check still wakes the sleep (§7.7). */
+/* Sleep until an interrupt, unless `work` or the watchdog's flag (read with interrupts off; a
+ * watchdog interrupt not yet handled must not be slept through, see main) is already true, or host
+ * input waits. The instruction after SEI (here SLEEP) runs before any pending interrupt, so an
+ * interrupt arriving after the check still wakes the sleep (§7.7). Power-down, or idle while the host
+ * port is awake: the USART runs only in idle (§10.1 Table 10-1; robot/host.h). */
 static void sleep_unless(volatile bool *work, bool also_irq_pin)
 {
+    bool host_awake = host_service();
     cli();
-    if (!*work && !wdt_woke && (!also_irq_pin || gpio_read(BOARD_PIN_RADIO_IRQ))) {
+    if (!*work && !wdt_woke && !uart_rx_available() && (!also_irq_pin || gpio_read(BOARD_PIN_RADIO_IRQ))) {
+        set_sleep_mode(host_awake ? SLEEP_MODE_IDLE : SLEEP_MODE_PWR_DOWN);
         sleep_enable();
         sei();
         sleep_cpu();
@@ -228,8 +233,8 @@ int main(void)
 
     ldr_init();
     link_init();
+    host_init();
 
-    set_sleep_mode(SLEEP_MODE_PWR_DOWN);
     sei();
 
     bool radio_up = false;
@@ -252,6 +257,8 @@ int main(void)
             if (tries < UINT8_MAX)
                 tries++;
             sleep_unless(&wdt_woke, false);
+            if (wdt_woke)
+                host_tick();
             continue;
         }
 
@@ -262,6 +269,7 @@ int main(void)
             bool recheck = recheck_pending;
             recheck_pending = false;
             wdt_arm(WATCHDOG_WDP(WATCHDOG_ROBOT_IDLE_N));
+            host_tick();
             if (recheck && !nrf24_alive()) {
                 radio_up = false;
                 continue;

@@ -63,11 +63,21 @@ static bool paired_or_error(void)
 
 void radio_cmd_pair(hostproto_args_t *args)
 {
+    const char *token = hostproto_next_token(args);
     uint8_t key[RADIO_KEY_LEN];
-    if (!hostproto_arg_hex_bytes(args, key, RADIO_KEY_LEN) || !hostproto_args_end(args))
+    if (token != NULL && hostproto_parse_hex_bytes(token, key, RADIO_KEY_LEN) != HOSTPROTO_NUM_OK) {
+        hostproto_error("ARG", "bad-number");
         return;
-    radio_pair(key);
+    }
+    if (!hostproto_args_end(args))
+        return;
+    if (token != NULL)
+        radio_pair(key);
     hostproto_begin_ok("PAIR"); /* the key is never echoed */
+    hostproto_put_lit(" paired=");
+    hostproto_put_u32(radio_paired());
+    hostproto_put_lit(" resyncs=");
+    hostproto_put_u32(radio_stats.resyncs);
     hostproto_end();
 }
 
@@ -100,8 +110,6 @@ void radio_cmd_radio(hostproto_args_t *args)
     hostproto_put_u32(BOARD_RADIO_AUTO_RETRANSMIT_COUNT);
     hostproto_put_lit(" ard_us=");
     hostproto_put_u32(BOARD_RADIO_AUTO_RETRANSMIT_DELAY_US);
-    hostproto_put_lit(" paired=");
-    hostproto_put_u32(radio_paired());
     hostproto_put_lit(" session=");
     hostproto_put_u32(radio_session());
     hostproto_put_lit(" exchanges=");
@@ -112,8 +120,6 @@ void radio_cmd_radio(hostproto_args_t *args)
     hostproto_put_u32(radio_stats.retries);
     hostproto_put_lit(" rejected=");
     hostproto_put_u32(radio_stats.rejected);
-    hostproto_put_lit(" resyncs=");
-    hostproto_put_u32(radio_stats.resyncs);
     hostproto_end();
 }
 

@@ -2,8 +2,8 @@
  * Host commands for the radio (bring-up), rows of the scanner's command table (commands.c):
  *
  *   RADIO
- *     -> OK RADIO status=ok channel=<RF_CH> rate=<kbps> aw=<bytes> arc=<n> ard_us=<us> paired=<0|1>
- *              session=<n> exchanges=<n> failures=<n> retries=<n> rejected=<n> resyncs=<n>
+ *     -> OK RADIO status=ok channel=<RF_CH> rate=<kbps> aw=<bytes> arc=<n> ard_us=<us> session=<n>
+ *              exchanges=<n> failures=<n> retries=<n> rejected=<n>
  *     -> OK RADIO status=dead reason=<no-response|verify|tx-timeout|...> channel=<RF_CH> rate=<kbps> ...
  *        Checks the chip by read-back (and brings it up if it was down) before answering.
  *   SAMPLE [frame]
@@ -22,10 +22,11 @@
  *        (1..65535), 0 or absent = the robot's board default (docs/radio-protocol.md). Once a CAL
  *        has succeeded, LOC re-calibrates a robot that has reset since, with this step
  *        (scanner/recalibrate.h).
- *   PAIR <32 hex digits>
- *     -> OK PAIR
- *        Stores the pair's 128-bit key (common/pairing.h; the robot's `PAIR` gets the same one) and
- *        starts a new session. The key is never echoed nor readable by any command.
+ *   PAIR [<32 hex digits>]
+ *     -> OK PAIR paired=<0|1> resyncs=<n>
+ *        With a key: stores the pair's 128-bit key (common/pairing.h; the robot's `PAIR` gets the
+ *        same one) and starts a new session. The key is never echoed nor readable by any command.
+ *        resyncs: EPOCH_REPLYs taken since reset (the robot had reset; docs/radio-protocol.md).
  *   Errors: ERR RADIO dead (the chip does not answer), ERR RADIO no-reply (no valid reply after
  *   BOARD_RADIO_REQUEST_ATTEMPTS attempts of BOARD_RADIO_REPLY_TIMEOUT_MS), ERR RADIO unpaired
  *   (SAMPLE, CAL and LOC without a key: nothing is sent), ERR ARG ... (arguments).

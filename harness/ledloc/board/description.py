@@ -250,6 +250,8 @@ class Scanner(Controller):
 class Robot(Controller):
     role: ClassVar[str] = "robot"
     signals: ClassVar[dict[str, Signal]] = {
+        "uart_rx": Signal(functions=("RXD",)),  # the wired host port: pairing (docs/radio-protocol.md)
+        "uart_tx": Signal(functions=("TXD",)),
         "ldr": Signal(analog=True, is_list=True),
         "radio_csn": Signal(),
         "radio_ce": Signal(),
@@ -267,6 +269,7 @@ class Robot(Controller):
     sensor_count: int = spec(positive)
     sensor0_angle_deg: float = spec(in_range(0, 360))
     sensor_height_mm: float = spec(positive)
+    uart_baud: int = spec(positive)
 
 
 @dataclass(frozen=True)

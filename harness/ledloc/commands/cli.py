@@ -12,6 +12,8 @@
   ledloc bench    [--board REV] [--runs N] [--fixes N] [--json FILE]
                                                   the benchmarks (emulator MHz, fixes per second)
   ledloc identify [--board REV] [--port DEVICE]   ask the scanner who it is (emulated unless --port)
+  ledloc pair     [--board REV] [--port DEVICE --robot-port DEVICE]
+                                                  a fresh radio key to both boards, over their host ports
   ledloc emulate  [--board REV] [--fast]          serve the emulated scanner's UART on a pty
 
 Exits non-zero with a one-line reason on bad options, a missing serial port, a firmware that does
@@ -113,6 +115,23 @@ def cmd_identify(args: argparse.Namespace) -> int:
         print(f"{key:<{width}}  {value}")
     if ident.board != board.revision:
         raise CliError(f"the scanner runs firmware for {ident.board}, the board file is {board.revision}")
+    return 0
+
+
+def cmd_pair(args: argparse.Namespace) -> int:
+    from ledloc.commands.pair import run
+    from ledloc.host.pairing import PairingFailed
+
+    if (args.port is None) != (args.robot_port is None):
+        raise CliError("--port and --robot-port go together: both boards get the key")
+    board = load_board(args.board)
+    try:
+        rows = run(board, args.port, args.robot_port, bench_seed(args))
+    except PairingFailed as exc:
+        raise CliError(str(exc)) from None
+    width = max(len(k) for k, _ in rows)
+    for key, value in rows:
+        print(f"{key:<{width}}  {value}")
     return 0
 
 
@@ -488,6 +507,13 @@ def _parser() -> argparse.ArgumentParser:
     common(p)
     p.add_argument("--port", help="a real scanner's serial device instead of the emulated bench")
     p.set_defaults(func=cmd_identify)
+
+    p = sub.add_parser("pair", help="pair the scanner and the robot: a fresh radio key to both, over their "
+                                    "wired host ports")
+    common(p)
+    p.add_argument("--port", help="the real scanner's serial device (with --robot-port)")
+    p.add_argument("--robot-port", help="the real robot's serial device (with --port)")
+    p.set_defaults(func=cmd_pair)
 
     p = sub.add_parser("emulate", help="serve the emulated scanner's UART on a pseudo-terminal",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
