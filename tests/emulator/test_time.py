@@ -49,7 +49,8 @@ def test_idle_boards_cost_no_wall_time(bench):
 
 
 def test_waiting_for_a_reply_that_never_comes_times_out_in_simulated_time(bench):
-    # The robot's UART has no host protocol: nothing will ever answer there.
+    # The robot held in reset: nothing will answer on its host port meanwhile.
+    bench.reset_board("robot", "external", hold=1.0)
     client = ScannerClient(EmulatedSerial(bench=bench, board="robot"), reply_timeout=0.25)
     start = bench.now
     t0 = time.perf_counter()
