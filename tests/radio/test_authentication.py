@@ -215,15 +215,19 @@ def replay(forger: Forger, records: list[AirRecord], address: bytes) -> None:
 
 
 def sample_while_replaying(bench, board, client, forger: Forger, replies: list[AirRecord]):  # noqa: ANN001, ANN201
-    """SAMPLE on a dark floor while recorded (lit) replies are replayed to the scanner every 1 ms."""
+    """SAMPLE on a dark floor while recorded (lit) replies are replayed to the scanner every 1 ms. The
+    SAMPLE asks for the recorded replies' frame number, so that their frame echo fits: only the tag
+    can tell them from the robot's answer."""
     client.require("SHOW NONE")
     bench.run_for(0.3)
+    frame = int.from_bytes(replies[0].packet.payload[2:4], "little")  # SAMPLE_REPLY's frame echo
+    replies = [r for r in replies if int.from_bytes(r.packet.payload[2:4], "little") == frame]
     gap = 0.001
     count = int(radio_timeout_s(board) / gap)
     schedule(bench, count, gap, lambda: forger.send(replies[forger.sent % len(replies)].packet,
                                                      replies[forger.sent % len(replies)].packet.payload,
                                                      forger.scanner_address), "replayed reply")
-    reply = client.require("SAMPLE", timeout=radio_timeout_s(board))
+    reply = client.require(f"SAMPLE {frame}", timeout=radio_timeout_s(board))
     bench.run_for(count * gap)
     return reply
 
