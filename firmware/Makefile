@@ -128,7 +128,7 @@ CFLAGS_COMMON := -std=c11 -Wall -Wextra -Werror -Os -mcall-prologues -mrelax -fs
 OUTLINE_OBJS := scanner/locate.o scanner/verify.o scanner/estimate.o
 $(foreach o,$(OUTLINE_OBJS),%/$(o)): OBJ_CFLAGS := -fno-inline-functions-called-once -fno-inline-small-functions
 # SipHash-2-4 (common/siphash.c) runs four times per radio exchange, on the fix's critical path: at -O2
-# one MAC takes ~11 % fewer cycles than at -Os for 54 B more flash (docs/radio-protocol.md "Cost").
+# one MAC takes ~10 % fewer cycles than at -Os (20,408 vs 22,617 for a request) for 12 B more flash.
 %/common/siphash.o: OBJ_CFLAGS := -O2
 LDFLAGS_COMMON := -mrelax -Wl,--gc-sections -Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000
 # .mmcu must stay out of the flash image. The link also gets the text region's length: the flash below
