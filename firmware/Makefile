@@ -40,6 +40,9 @@ BOARD_IS_PATH := $(if $(findstring /,$(BOARD))$(filter %.toml,$(BOARD)),yes)
 BOARD_TOML := $(if $(BOARD_IS_PATH),$(firstword $(wildcard $(BOARD) ../$(BOARD)) $(BOARD)),../fixtures/boards/$(BOARD).toml)
 BOARD_NAME := $(basename $(notdir $(BOARD)))
 BUILD_DIR ?= ../build/firmware/$(BOARD_NAME)
+# Absolute, so the compile flags (-I$(GEN_DIR)) are the same whether BUILD_DIR was given (the harness
+# passes an absolute one) or defaulted (ci/setup, make by hand): one build per board and flag set.
+override BUILD_DIR := $(abspath $(BUILD_DIR))
 
 GEN_DIR := $(BUILD_DIR)/gen
 OBJ_DIR := $(BUILD_DIR)/obj
@@ -187,6 +190,7 @@ verify-board: $(GEN_FILES)
 	    echo "firmware: generated board files in $(GEN_DIR) failed verification." >&2; \
 	    echo "firmware: never edit them; change $(BOARD_TOML) or run 'make clean'." >&2; \
 	    exit 1; }
+	$(Q)$(PYTHON) -m ledloc.board.firmware verify  # the firmware's constants the harness uses, current
 
 # The compile flags as a file that changes only when they do: objects depend on it, so a change of
 # flags (e.g. EXTRA_CFLAGS, or the -g level) rebuilds them.

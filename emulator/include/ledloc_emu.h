@@ -29,6 +29,7 @@ enum lle_status {
 	LLE_ERR_SYS = -6,       /* an operating-system call failed (pty, memory) */
 	LLE_ERR_SIMAVR = -7,    /* simavr logged an error while the board ran */
 	LLE_ERR_STRICT = -8,    /* strict mode: a part was used in a way it does not model */
+	LLE_ERR_UART = -9,      /* a character crossed a UART line whose two ends disagree on rate or format */
 };
 
 typedef struct lle_bench lle_bench_t;
@@ -45,21 +46,28 @@ const char *lle_bench_error(const lle_bench_t *bench);
 int lle_bench_set_quantum_ns(lle_bench_t *bench, uint64_t quantum_ns);
 uint64_t lle_bench_quantum_ns(const lle_bench_t *bench);
 /* Strict (the default): an error that simavr logs while a board runs (invalid opcode, bad memory
- * access, full timer pool) stops the bench with that message; otherwise it is only logged. */
+ * access, full timer pool), and a part used in a way it does not model or against its timing (a
+ * 74HC574 set-up/hold violation, a 74HC138 address race, the radio's unmodelled use), stops the bench
+ * with that message; otherwise it is only logged. Set before the parts are added. */
 void lle_bench_set_strict(lle_bench_t *bench, int strict);
 /* simavr's instruction batching (avr->run_cycle_limit) for every board, 1 = off. */
 int lle_bench_set_batch_cycles(lle_bench_t *bench, uint64_t cycles);
 
 /*
- * Load a board from an ELF. The ELF's .mmcu section must name expect_mcu and expect_f_cpu (simavr's
- * tags) and, where given (non-NULL), the ledloc tags for board revision and role; a mismatch is
- * refused with LLE_ERR_ELF. Voltages in mV (simavr silently assumes 3300 otherwise).
- * Returns the board index (>= 0) or a negative error.
+ * Load a board from an ELF or an Intel HEX file (told apart by content). The tags of an ELF's .mmcu
+ * section (simavr's MCU and F_CPU, ledloc's board revision and role) that are present must be
+ * expect_mcu, expect_f_cpu and, where given (non-NULL), expect_revision and expect_role: every
+ * mismatch is refused at once with LLE_ERR_ELF. Tags that are absent (all of them for a HEX file or
+ * an ELF without the section) are taken from the expectations, and lle_board_warning says so. A .mmcu
+ * section anywhere but 0x910000 is refused (it corrupts the image). Voltages in mV (simavr silently
+ * assumes 3300 otherwise). Returns the board index (>= 0) or a negative error.
  */
 int lle_bench_add_board(lle_bench_t *bench, const char *name, const char *elf_path,
                         const char *expect_mcu, uint32_t expect_f_cpu,
                         const char *expect_revision, const char *expect_role,
                         uint32_t vcc_mv, uint32_t avcc_mv, uint32_t aref_mv);
+/* One line saying what was assumed loading the board's image (missing tags), "" when nothing. */
+const char *lle_board_warning(const lle_bench_t *bench, int board);
 int lle_bench_board_count(const lle_bench_t *bench);
 int lle_bench_board_index(const lle_bench_t *bench, const char *name);
 
@@ -83,6 +91,10 @@ uint64_t lle_board_slices(const lle_bench_t *bench, int board);
 uint64_t lle_board_steps(const lle_bench_t *bench, int board);
 /* Current level of a pin as the board drives it (port 'B'.., bit 0..7), or a negative error. */
 int lle_board_pin(const lle_bench_t *bench, int board, char port, int bit);
+/* The board's SPI master as the firmware configured it now: SPCR (mode, bit order) and the SCK
+ * divider of f_osc from SPR1:0 and SPI2X (ATmega328P datasheet §19.5.1, Table 19-5); the VCD derives
+ * the SPI pins' edges from it (src/spi_fix.c). */
+int lle_spi_config(const lle_bench_t *bench, int board, uint8_t *spcr, uint32_t *divider);
 
 /* --- resetting a board's MCU (src/reset.c; ATmega328P datasheet §10 "System Control and Reset") -- */
 enum lle_reset_cause {
@@ -109,8 +121,13 @@ int lle_eeprom_read(lle_bench_t *bench, int board, uint32_t offset, uint8_t *dat
 int lle_eeprom_write(lle_bench_t *bench, int board, uint32_t offset, const uint8_t *data, size_t len);
 
 /* --- UART0 of a board, bridged to the host -------------------------------------------------- */
-/* The host line's baud rate (the default is 115200): host bytes arrive one character time apart. */
+/* The host line's baud rate (the default is 115200): host bytes arrive one character time apart. A
+ * character that crosses the line while the firmware's USART0 (UBRR0, U2X0, UCSR0B/C, whatever the
+ * order they were written in) is at a rate or frame format its receiver, or the host's, could not
+ * read (ATmega328P §20.8.3) stops the bench with LLE_ERR_UART and both lines' settings. */
 int lle_uart_set_baud(lle_bench_t *bench, int board, uint32_t baud);
+/* The host line's frame: 5..8 data bits, parity 'N', 'E' or 'O' (the default is 8N1). */
+int lle_uart_set_format(lle_bench_t *bench, int board, int data_bits, char parity);
 /* Queue bytes from the host; they enter the board's receiver as its flow control allows. */
 int lle_uart_write(lle_bench_t *bench, int board, const uint8_t *data, size_t len);
 /* Take up to len bytes the board has transmitted; returns the count. */
@@ -237,6 +254,19 @@ int lle_ldr_set_noise(lle_bench_t *bench, const char *part, double sigma_mv);
 double lle_ldr_illuminance(lle_bench_t *bench, const char *part, int k);
 double lle_ldr_resistance(lle_bench_t *bench, const char *part, int k);
 double lle_ldr_voltage_mv(lle_bench_t *bench, const char *part, int k);
+
+/* --- motion: the robot's servo wheels and its drive (emulator/parts/servo.h, drive.h, src/motion.c) - */
+/* Tie two servo parts (left, right wheel) to a drive part, and the drive to an ldr part (NULL: none),
+ * all on one board: from now on the LDRs see the floor from the pose the drive integrates. */
+int lle_drive_link(lle_bench_t *bench, const char *drive, const char *left, const char *right, const char *ldr);
+/* Put the robot at a pose now (mm, mm, degrees; the LDRs follow); read the pose at the board's present. */
+int lle_drive_set_pose(lle_bench_t *bench, const char *drive, double x_mm, double y_mm, double heading_deg);
+int lle_drive_pose(lle_bench_t *bench, const char *drive, double *pose);
+/* Wheel 0 (left) or 1 (right): its ground speed now, m/s, forward positive (slip, mismatch included). */
+double lle_drive_wheel_speed(lle_bench_t *bench, const char *drive, int wheel);
+/* A servo now: what 0 = shaft speed, 1 = its target (rad/s, CCW seen from the shaft end positive),
+ * 2 = the width of the last whole pulse (us, 0 before the first). NaN for a bad part or what. */
+double lle_servo_speed(lle_bench_t *bench, const char *servo, int what);
 
 #ifdef __cplusplus
 }

@@ -31,6 +31,12 @@
 /* EPOCH_REPLY */
 #define OFF_ER_EPOCH   (OFF_REPLY_BODY + 0u)
 
+/* DRIVE: left, right (i16), ms (u16), in that order, after the request header; DRIVE_REPLY: no body. */
+#define OFF_DR_FIELDS OFF_REQ_VALUE
+#define DR_FIELDS 3u
+
+_Static_assert(RADIO_LEN_DRIVE == OFF_DR_FIELDS + 2u * DR_FIELDS + RADIO_TAG_LEN, "layout");
+_Static_assert(sizeof(radio_drive_t) == 2u * DR_FIELDS, "radio_drive_t: three 16-bit fields, no padding");
 _Static_assert(RADIO_LEN_SAMPLE_REPLY == OFF_SR_RESET + 1u + RADIO_TAG_LEN, "layout");
 _Static_assert(RADIO_LEN_CAL_REPLY == OFF_CR_RESET + 1u + RADIO_TAG_LEN, "layout");
 _Static_assert(RADIO_LEN_SAMPLE_REPLY <= RADIO_MAX_MESSAGE && RADIO_LEN_CAL_REPLY <= RADIO_MAX_MESSAGE,
@@ -50,7 +56,7 @@ static uint16_t get_u16(const uint8_t *p)
 
 static bool is_request(uint8_t type)
 {
-    return type == RADIO_MSG_SAMPLE_REQUEST || type == RADIO_MSG_CALIBRATE;
+    return type == RADIO_MSG_SAMPLE_REQUEST || type == RADIO_MSG_CALIBRATE || type == RADIO_MSG_DRIVE;
 }
 
 /* The tag of bytes [0, n) of a message: a reply's covers its request's (session, seq) first. */
@@ -68,9 +74,11 @@ static uint8_t length_of(uint8_t type)
     switch (type) {
     case RADIO_MSG_SAMPLE_REQUEST: return RADIO_LEN_SAMPLE_REQUEST;
     case RADIO_MSG_CALIBRATE: return RADIO_LEN_CALIBRATE;
+    case RADIO_MSG_DRIVE: return RADIO_LEN_DRIVE;
     case RADIO_MSG_SAMPLE_REPLY: return RADIO_LEN_SAMPLE_REPLY;
     case RADIO_MSG_CAL_REPLY: return RADIO_LEN_CAL_REPLY;
     case RADIO_MSG_EPOCH_REPLY: return RADIO_LEN_EPOCH_REPLY;
+    case RADIO_MSG_DRIVE_REPLY: return RADIO_LEN_DRIVE_REPLY;
     default: return 0;
     }
 }
@@ -97,12 +105,15 @@ static uint8_t sensor_mask(uint8_t sensors)
     return sensors >= RADIO_MAX_SENSORS ? (uint8_t)BYTE_MASK : (uint8_t)((1u << sensors) - 1u);
 }
 
+
 static bool body_valid(const radio_msg_t *msg)
 {
     switch (msg->type) {
     case RADIO_MSG_SAMPLE_REQUEST: /* requests: any value */
     case RADIO_MSG_CALIBRATE:
+    case RADIO_MSG_DRIVE: /* any offset and time: the robot clamps */
     case RADIO_MSG_EPOCH_REPLY:
+    case RADIO_MSG_DRIVE_REPLY:
         return true;
     case RADIO_MSG_SAMPLE_REPLY: {
         const radio_sample_reply_t *r = &msg->u.sample_reply;
@@ -137,8 +148,13 @@ uint8_t radio_proto_encode_request(siphash_key_fn key, const radio_request_t *re
     put_u16(&buf[RADIO_OFF_SESSION], req->session);
     put_u16(&buf[RADIO_OFF_SEQ], req->seq);
     put_u16(&buf[RADIO_OFF_EPOCH], req->epoch);
-    put_u16(&buf[OFF_REQ_VALUE], req->value);
-    return seal(key, 0, 0, buf, length_of(req->type));
+    uint8_t len = length_of(req->type);
+    /* The body's words: DRIVE's three (left, right, ms; a signed and an unsigned type of one size may
+     * alias, C11 §6.5 p7), SAMPLE_REQUEST's and CALIBRATE's one value the union's first word. */
+    const uint16_t *words = (const uint16_t *)&req->drive;
+    for (uint8_t k = 0; OFF_REQ_VALUE + 2u * k < (uint8_t)(len - RADIO_TAG_LEN); k++)
+        put_u16(&buf[OFF_REQ_VALUE + 2u * k], words[k]);
+    return seal(key, 0, 0, buf, len);
 }
 
 uint8_t radio_proto_encode(siphash_key_fn key, const radio_msg_t *msg, uint8_t *buf)
@@ -173,8 +189,10 @@ uint8_t radio_proto_encode(siphash_key_fn key, const radio_msg_t *msg, uint8_t *
         buf[OFF_CR_RESET] = r->reset;
         break;
     }
-    default: /* RADIO_MSG_EPOCH_REPLY */
+    case RADIO_MSG_EPOCH_REPLY:
         put_u16(&buf[OFF_ER_EPOCH], msg->epoch);
+        break;
+    default: /* RADIO_MSG_DRIVE_REPLY: no body */
         break;
     }
     return seal(key, msg->session, msg->seq, buf, len);
@@ -241,8 +259,14 @@ radio_result_t radio_proto_parse(const uint8_t *buf, uint8_t len, radio_msg_t *m
         r->reset = buf[OFF_CR_RESET];
         break;
     }
-    default: /* RADIO_MSG_EPOCH_REPLY */
+    case RADIO_MSG_DRIVE:
+        for (uint8_t k = 0; k < DR_FIELDS; k++)
+            ((uint16_t *)&msg->u.drive)[k] = get_u16(&buf[OFF_DR_FIELDS + 2u * k]);
+        break;
+    case RADIO_MSG_EPOCH_REPLY:
         msg->epoch = get_u16(&buf[OFF_ER_EPOCH]);
+        break;
+    default: /* RADIO_MSG_DRIVE_REPLY: no body */
         break;
     }
     return body_valid(msg) ? RADIO_OK : RADIO_ERR_FIELD;

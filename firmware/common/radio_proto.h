@@ -50,17 +50,21 @@
 typedef enum {
     RADIO_MSG_SAMPLE_REQUEST = 0x01, /* scanner -> robot: sample the LDRs for this frame */
     RADIO_MSG_CALIBRATE = 0x02,      /* scanner -> robot: the floor is dark, take the dark reference */
+    RADIO_MSG_DRIVE = 0x03,          /* scanner -> robot: drive the wheels for a while (ms 0: stop) */
     RADIO_MSG_SAMPLE_REPLY = 0x81,   /* robot -> scanner */
     RADIO_MSG_CAL_REPLY = 0x82,      /* robot -> scanner */
     RADIO_MSG_EPOCH_REPLY = 0x83,    /* robot -> scanner: the request was for another epoch; mine is */
+    RADIO_MSG_DRIVE_REPLY = 0x84,    /* robot -> scanner: taken (no body; the tag says which request) */
 } radio_msg_type_t;
 
 /* Total lengths (header + body + tag). */
 #define RADIO_LEN_SAMPLE_REQUEST (RADIO_REQUEST_HEADER_LEN + 2u + RADIO_TAG_LEN)                     /* 18 */
 #define RADIO_LEN_CALIBRATE      (RADIO_REQUEST_HEADER_LEN + 2u + RADIO_TAG_LEN)                     /* 18 */
+#define RADIO_LEN_DRIVE          (RADIO_REQUEST_HEADER_LEN + 6u + RADIO_TAG_LEN)                     /* 22 */
 #define RADIO_LEN_SAMPLE_REPLY   (RADIO_REPLY_HEADER_LEN + 6u + 2u * RADIO_MAX_SENSORS + RADIO_TAG_LEN) /* 32 */
 #define RADIO_LEN_CAL_REPLY      (RADIO_REPLY_HEADER_LEN + 5u + 2u * RADIO_MAX_SENSORS + RADIO_TAG_LEN) /* 31 */
 #define RADIO_LEN_EPOCH_REPLY    (RADIO_REPLY_HEADER_LEN + 2u + RADIO_TAG_LEN)                       /* 12 */
+#define RADIO_LEN_DRIVE_REPLY    (RADIO_REPLY_HEADER_LEN + RADIO_TAG_LEN)                            /* 10 */
 /* The context a reply's tag covers: its request's session and sequence. */
 #define RADIO_CONTEXT_LEN 4u
 
@@ -100,6 +104,14 @@ typedef struct {
     uint8_t reset;                       /* as in radio_sample_reply_t */
 } radio_cal_reply_t;
 
+/* DRIVE's wheel speeds: pulse offsets from the servos' neutral, µs, forward positive; any value is
+ * valid on the air, the robot clamps them to its servos' full-speed offset (board file [robot.drive]). */
+typedef struct {
+    int16_t left_us;  /* the left wheel's pulse offset, forward positive */
+    int16_t right_us; /* the right wheel's */
+    uint16_t ms;      /* how long to drive; 0 = stop now */
+} radio_drive_t;
+
 typedef struct {
     uint8_t type;    /* radio_msg_type_t */
     uint16_t session; /* requests: on the air; replies: their request's (the tag's context) */
@@ -110,6 +122,7 @@ typedef struct {
         radio_calibrate_t calibrate;
         radio_sample_reply_t sample_reply;
         radio_cal_reply_t cal_reply;
+        radio_drive_t drive; /* DRIVE_REPLY has no body */
     } u;
 } radio_msg_t;
 
@@ -122,13 +135,17 @@ typedef enum {
     RADIO_ERR_FIELD,   /* a field out of range (sensor count, level, padding, reserved bits) */
 } radio_result_t;
 
-/* A request as the scanner builds it: SAMPLE_REQUEST's value is the frame, CALIBRATE's the step. */
+/* A request as the scanner builds it: SAMPLE_REQUEST's value is the frame, CALIBRATE's the step,
+ * DRIVE's body is `drive`. */
 typedef struct {
     uint8_t type;
     uint16_t session;
     uint16_t seq;
     uint16_t epoch;
-    uint16_t value;
+    union {
+        uint16_t value;
+        radio_drive_t drive;
+    };
 } radio_request_t;
 
 /* The request's wire form in buf (RADIO_MAX_MESSAGE bytes), tagged under key. Returns its length, or

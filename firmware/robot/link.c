@@ -6,6 +6,7 @@
 #include "nrf24.h"
 #include "pairing.h"
 #include "radio_proto.h"
+#include "servo.h"
 #include "watchdog.h"
 
 #include <stdbool.h>
@@ -89,6 +90,10 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
         for (uint8_t k = 0; k < LDR_COUNT; k++)
             r->raw[k] = raw[k];
         r->reset = reset;
+    } else if (request->type == RADIO_MSG_DRIVE) {
+        radio_drive_t d = request->u.drive;
+        servo_drive(&d.left_us, &d.right_us, d.ms);
+        reply->type = RADIO_MSG_DRIVE_REPLY;
     } else { /* RADIO_MSG_CALIBRATE */
         radio_cal_reply_t *r = &reply->u.cal_reply;
         ldr_calibrate(request->u.calibrate.step);
@@ -112,7 +117,8 @@ static bool handle(const uint8_t *buf, uint8_t len, uint8_t pipe)
     }
     if (pipe != NRF24_PIPE_OWN || radio_proto_check(pairing_key_byte, buf, len, 0, 0) != RADIO_OK
         || radio_proto_parse(buf, len, &request) != RADIO_OK
-        || (request.type != RADIO_MSG_SAMPLE_REQUEST && request.type != RADIO_MSG_CALIBRATE)) {
+        || (request.type != RADIO_MSG_SAMPLE_REQUEST && request.type != RADIO_MSG_CALIBRATE
+            && request.type != RADIO_MSG_DRIVE)) {
         link_stats.rejected++;
         return true;
     }
@@ -132,6 +138,9 @@ static bool handle(const uint8_t *buf, uint8_t len, uint8_t pipe)
         have_last = true;
         last_session = request.session;
         last_seq = request.seq;
+        /* The scanner is there: a driving robot keeps going (robot/servo.h). Only here, for an
+         * authentic, fresh request of this epoch: a forged, replayed or old-epoch one never does. */
+        servo_heard();
         answer(&request, &reply);
     }
 

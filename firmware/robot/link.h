@@ -5,9 +5,10 @@
  * Per request: read it from the RX FIFO, check it (a key stored: else refused; pipe = own address,
  * length, tag under the pair's key, version, type, fields), check freshness (a request for another
  * epoch gets only an EPOCH_REPLY; within the epoch, (session, sequence) newer than the last request
- * accepted, else dropped without an answer), then act (sample the LDRs / take the dark reference)
- * and answer: the radio switches to PTX, sends the reply to the scanner's address (auto-ACK, up to
- * ARC retransmits), and goes back to RX.
+ * accepted, else dropped without an answer), then act (sample the LDRs / take the dark reference /
+ * drive the servos, robot/servo.h) and answer: the radio switches to PTX, sends the reply to the
+ * scanner's address (auto-ACK, up to ARC retransmits), and goes back to RX. Only an accepted request
+ * restarts the servos' silence timeout.
  */
 #ifndef LEDLOC_ROBOT_LINK_H
 #define LEDLOC_ROBOT_LINK_H

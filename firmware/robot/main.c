@@ -1,7 +1,8 @@
 /*
- * Robot (Arduino Nano): the radio's PRX. Pins to a safe state, the LDRs' ADC, the nRF24L01+ in RX
- * on the robot's address (link.c), then sleep in power-down until the radio's IRQ line (INT0) goes
- * low; then read the request, sample the LDRs and answer (link.c), and sleep again.
+ * Robot (Arduino Nano): the radio's PRX. Pins to a safe state, the LDRs' ADC, the servo pins low, the
+ * nRF24L01+ in RX on the robot's address (link.c), then sleep in power-down until the radio's IRQ line
+ * (INT0) goes low; then read the request, sample the LDRs or drive the wheels (servo.c) and answer
+ * (link.c), and sleep again — in idle mode while the wheels are driven (Timer1 makes their pulses).
  *
  * INT0 is level-triggered, not edge-triggered: in power-down the I/O clock is stopped, and only a
  * LOW LEVEL on INT0/INT1 (or a pin change) can wake the MCU — edge detection needs the I/O clock
@@ -39,6 +40,7 @@
 #include "ldr.h"
 #include "link.h"
 #include "nrf24.h"
+#include "servo.h"
 #include "uart.h"
 #include "watchdog.h"
 
@@ -203,13 +205,14 @@ static void wdt_arm(uint8_t wdp)
  * watchdog interrupt not yet handled must not be slept through, see main) is already true, or host
  * input waits. The instruction after SEI (here SLEEP) runs before any pending interrupt, so an
  * interrupt arriving after the check still wakes the sleep (§7.7). Power-down, or idle while the host
- * port is awake: the USART runs only in idle (§10.1 Table 10-1; robot/host.h). */
+ * port is awake or the servos' pulse train runs: the USART and Timer1 need the I/O clock, which runs
+ * only in idle (§10.1 Table 10-1; robot/host.h, robot/servo.h). */
 static void sleep_unless(volatile bool *work, bool also_irq_pin)
 {
     bool host_awake = host_service();
     cli();
     if (!*work && !wdt_woke && !uart_rx_available() && (!also_irq_pin || gpio_read(BOARD_PIN_RADIO_IRQ))) {
-        set_sleep_mode(host_awake ? SLEEP_MODE_IDLE : SLEEP_MODE_PWR_DOWN);
+        set_sleep_mode(host_awake || servo_running() ? SLEEP_MODE_IDLE : SLEEP_MODE_PWR_DOWN);
         sleep_enable();
         sei();
         sleep_cpu();
@@ -234,6 +237,7 @@ int main(void)
     ldr_init();
     link_init();
     host_init();
+    servo_init();
 
     sei();
 

@@ -283,3 +283,18 @@ radio_outcome_t radio_calibrate(uint16_t step, radio_cal_t *out)
     }
     return outcome;
 }
+
+/* Any DRIVE_REPLY whose tag checks under one of this exchange's requests answers the DRIVE. */
+static bool accept_drive(const radio_request_t *request, const radio_msg_t *reply)
+{
+    (void)request;
+    (void)reply;
+    return true;
+}
+
+radio_outcome_t radio_drive(int16_t left_us, int16_t right_us, uint16_t ms, uint16_t *retries, uint32_t *t_us)
+{
+    radio_request_t request = { .type = RADIO_MSG_DRIVE, .drive = { left_us, right_us, ms } };
+    radio_slot_t slot;
+    return exchange(&request, RADIO_MSG_DRIVE_REPLY, &slot, accept_drive, retries, t_us);
+}

@@ -25,7 +25,8 @@ class BuildError(RuntimeError):
 
 
 @contextmanager
-def _build_lock():
+def build_lock():
+    """Held while make runs: one build at a time across processes (pytest-xdist workers, the commands)."""
     BUILD_DIR.mkdir(parents=True, exist_ok=True)
     with open(BUILD_DIR / ".build.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -45,7 +46,7 @@ def _make(*args: str) -> None:
 
 
 def build_emulator() -> Path:
-    with _build_lock():
+    with build_lock():
         _make("-C", "emulator", f"BUILD_DIR={EMULATOR_LIB.parent}")
     return EMULATOR_LIB
 
@@ -56,7 +57,7 @@ def build_firmware(board: Board, mutation: str | None = None) -> dict[str, Path]
     broken build (firmware/Makefile names it <role>-mutant-<mutation>.elf)."""
     out = firmware_dir(board.revision, board.path)
     extra = [f"MUTATION={mutation}"] if mutation else []
-    with _build_lock():
+    with build_lock():
         _make("-C", "firmware", f"BOARD={board.path}", f"BUILD_DIR={out}", f"PYTHON={sys.executable}", *extra)
     images = {role: out / f"{role}.elf" for role in IMAGES}
     if mutation:
@@ -65,6 +66,24 @@ def build_firmware(board: Board, mutation: str | None = None) -> dict[str, Path]
             raise BuildError(f"make MUTATION={mutation} left {len(mutated)} mutant images in {out}, not one")
         images[mutated[0]] = out / f"{mutated[0]}-mutant-{mutation}.elf"
     return images
+
+
+ARDUINO_EXAMPLES = REPO_ROOT / "examples" / "arduino"
+ARDUINO_MK = Path("/usr/share/arduino/Arduino.mk")  # Debian's arduino-mk
+
+
+def build_arduino_example(sketch: str) -> Path:
+    """Build examples/arduino/<sketch> with Debian's arduino-core-avr and arduino-mk (ci/setup installs
+    them) into build/arduino/<sketch>; returns its ELF."""
+    if not (ARDUINO_EXAMPLES / sketch).is_dir():
+        raise BuildError(f"no example sketch {sketch!r} in {ARDUINO_EXAMPLES}")
+    if not ARDUINO_MK.is_file():
+        raise BuildError(f"{ARDUINO_MK} is missing: apt-get install arduino-core-avr arduino-mk "
+                         "(ci/setup does)")
+    out = BUILD_DIR / "arduino" / sketch
+    with build_lock():
+        _make("-s", "-C", str(ARDUINO_EXAMPLES / sketch), f"OBJDIR={out}")
+    return out / f"{sketch}_.elf"
 
 
 def test_image(board: Board, name: str) -> Path:

@@ -30,8 +30,8 @@ def test_the_revisions_pass(revision: str) -> None:
     done = check_board(BOARDS / f"{revision}.toml")
     assert done.returncode == 0, done.stdout + done.stderr
     assert "FAIL" not in done.stdout
-    for check in ("latch package current", "frame hold vs scan budget", "scanner flash",
-                  "refresh ISR vs phase period"):
+    for check in ("latch package current", "decoder E3 pull-down", "frame hold vs scan budget",
+                  "scanner flash", "refresh ISR vs phase period"):
         assert re.search(rf"^ok\s+{check}", done.stdout, re.M), check
 
 
@@ -48,9 +48,25 @@ BROKEN = {
     "led-current-per-output": (("led_current_ma = 8.0", "led_current_ma = 40.0"), "latch output current"),
     # an LDR this slow needs frames held longer than the scan budget allows
     "ldr-too-slow": (("tau_decay_ms = 30.0", "tau_decay_ms = 150.0"), "frame hold vs scan budget"),
+    # no pull-down on E3: a scanner reset while it is high keeps a column lit
+    "e3-pulled-up": (('decoder_e3 = "down"', 'decoder_e3 = "up"'), "decoder E3 pull-down"),
+    "e3-no-pull": (('decoder_e3 = "down"', '# no pull on E3'), "decoder E3 pull-down"),
     # the scanner image on an ATmega168: 28 KB of code in 16 KB of flash
     "image-too-big": (('[scanner]\nmcu = "atmega328p"', '[scanner]\nmcu = "atmega168"'), "overflowed"),
 }
+
+
+def refusal(tmp_path: Path, change: tuple[str, str]) -> str:
+    """check-board on rev-a with one change: it exits 1 with one line on stderr, which is returned."""
+    old, new = change
+    assert old in REV_A, f"the reference file no longer has {old!r}"
+    broken = tmp_path / "rev-a.toml"
+    broken.write_text(REV_A.replace(old, new, 1))
+    done = check_board(broken)
+    assert done.returncode == 1, done.stdout + done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    return lines[0]
 
 
 HEADROOM = {
@@ -68,25 +84,10 @@ def test_an_image_that_does_not_keep_the_headroom_is_refused_by_name(tmp_path: P
                                                                      reason: str) -> None:
     """The board file's headroom, not the MCU's capacity, is the limit; the one line names the image,
     its size and the limit."""
-    old, new = change
-    assert old in REV_A, f"the reference file no longer has {old!r}"
-    broken = tmp_path / "rev-a.toml"
-    broken.write_text(REV_A.replace(old, new, 1))
-    done = check_board(broken)
-    assert done.returncode == 1, done.stdout + done.stderr
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1 and re.search(reason, lines[0]), done.stderr
+    assert re.search(reason, refusal(tmp_path, change))
 
 
 @pytest.mark.parametrize(("change", "reason"), BROKEN.values(), ids=BROKEN.keys())
 def test_a_broken_revision_is_refused_with_its_reason(tmp_path: Path, change: tuple[str, str],
                                                       reason: str) -> None:
-    old, new = change
-    assert old in REV_A, f"the reference file no longer has {old!r}"
-    broken = tmp_path / "rev-a.toml"
-    broken.write_text(REV_A.replace(old, new, 1))
-    done = check_board(broken)
-    assert done.returncode == 1, done.stdout + done.stderr
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1 and reason in lines[0], done.stderr
-    assert "Traceback" not in done.stderr
+    assert reason in refusal(tmp_path, change)

@@ -117,12 +117,12 @@ class Decoder(Part):
 
 @pytest.fixture(scope="session")
 def new_bench(board: Board, firmware: dict[str, Path], ledloc_settings: Settings) -> Callable[..., Bench]:
-    """new_bench(seed=None): a fresh bench with only the idle host board (seed None: --bench-seed);
-    the caller closes it."""
+    """new_bench(seed=None, strict=True): a fresh bench with only the idle host board (seed None:
+    --bench-seed); the caller closes it."""
     image = host_image(board, test_image(board, "idle"))
 
-    def make(seed: int | None = None) -> Bench:
-        bench = Bench([image], seed=ledloc_settings.seed if seed is None else seed)
+    def make(seed: int | None = None, strict: bool = True) -> Bench:
+        bench = Bench([image], seed=ledloc_settings.seed if seed is None else seed, strict=strict)
         Air.attach(bench)  # the radio parts' medium, seen from Python (packets, fault plan)
         return bench
 
@@ -131,12 +131,13 @@ def new_bench(board: Board, firmware: dict[str, Path], ledloc_settings: Settings
 
 @pytest.fixture(scope="session")
 def new_latch(new_bench: Callable[..., Bench]) -> Callable[..., AbstractContextManager[Latch]]:
-    """`with new_latch(seed=None) as latch:` a 74HC574 on a fresh bench (one per hypothesis example)."""
+    """`with new_latch(seed=None, strict=True, config="") as latch:` a 74HC574 on a fresh bench (one per
+    hypothesis example); strict=False to let a run go on after a set-up/hold violation."""
 
     @contextmanager
-    def make(seed: int | None = None) -> Iterator[Latch]:
-        with new_bench(seed) as bench:
-            bench.add_part(HOST, "hc574", LATCH)
+    def make(seed: int | None = None, strict: bool = True, config: str = "") -> Iterator[Latch]:
+        with new_bench(seed, strict) as bench:
+            bench.add_part(HOST, "hc574", LATCH, config)
             yield Latch(bench, LATCH)
 
     return make
@@ -144,11 +145,13 @@ def new_latch(new_bench: Callable[..., Bench]) -> Callable[..., AbstractContextM
 
 @pytest.fixture(scope="session")
 def new_decoder(new_bench: Callable[..., Bench]) -> Callable[..., AbstractContextManager[Decoder]]:
-    """`with new_decoder(config="") as decoder:` a 74HC138 on a fresh bench."""
+    """`with new_decoder(config="", strict=False) as decoder:` a 74HC138 on a fresh bench. Not strict by
+    default: the function-table tests change the address while the decoder is enabled on purpose
+    (a race the model logs); the races themselves are tested on strict benches."""
 
     @contextmanager
-    def make(config: str = "", seed: int | None = None) -> Iterator[Decoder]:
-        with new_bench(seed) as bench:
+    def make(config: str = "", seed: int | None = None, strict: bool = False) -> Iterator[Decoder]:
+        with new_bench(seed, strict) as bench:
             bench.add_part(HOST, "hc138", DECODER, config)
             yield Decoder(bench, DECODER)
 
@@ -179,3 +182,39 @@ def tied_decoder(new_decoder: Callable[..., AbstractContextManager[Decoder]]) ->
     """A 74HC138 wired as on rev-a: E1 and E2 tied to GND."""
     with new_decoder("e1=0 e2=0") as part:
         yield part
+
+
+class Wheels:
+    """The two servo parts' signal inputs (bench.drive attached), driven from Python as a firmware would
+    drive the pins: one pulse per wheel and frame, both ending together at the frame's widest pulse (so
+    both wheels' targets change at one instant); the bench runs in between, so the edges land on the host
+    board's cycles."""
+
+    PARTS = ("servo_left", "servo_right")
+
+    def __init__(self, bench: Bench, board: str = HOST):
+        self.bench = bench
+        self.board = board
+        # (time s, wheel 0/1, width us) of every falling edge; the width as the servo part timed it (the
+        # edges land on the host's cycles: tests/parts/test_servo.py checks it within one cycle).
+        self.falls: list[tuple[float, int, float]] = []
+
+    def now(self) -> float:
+        """The parts' board's present, s: its cycle count, the parts' own clock."""
+        return self.bench.cycles(self.board) / self.bench.frequency(self.board)
+
+    def frames(self, left_us: float, right_us: float, count: int, frame_s: float = 0.02) -> None:
+        """count frames of pulses left_us / right_us (0: no pulse on that wheel), frame_s apart."""
+        widths = {wheel: w * 1e-6 for wheel, w in enumerate((left_us, right_us)) if w > 0}
+        longest = max(widths.values(), default=0.0)
+        for _ in range(count):
+            elapsed = 0.0
+            for wheel, width in sorted(widths.items(), key=lambda item: -item[1]):
+                self.bench.run_for(longest - width - elapsed)
+                elapsed = longest - width
+                self.bench.irq_raise(f"{self.PARTS[wheel]}.PWM", 1)
+            self.bench.run_for(longest - elapsed)
+            for wheel in widths:
+                self.bench.irq_raise(f"{self.PARTS[wheel]}.PWM", 0)
+                self.falls.append((self.now(), wheel, self.bench.drive.last_pulse_us(wheel)))
+            self.bench.run_for(frame_s - longest)

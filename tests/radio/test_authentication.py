@@ -1,10 +1,12 @@
 """Protocol v3's authentication (docs/radio-protocol.md "Version 3"): a hostile transmitter on the
 python-can bus (ledloc.emu.canbus.AirBus) sends forged packets — the right addresses and the chip's
 CRC valid, guessed tags, tags under another key, bit flips of genuine packets, version 2 packets with a
-valid CRC-16 — and replays genuine ones before and after each board's reset. None may be acted on: the
-robot answers only genuine requests (every packet it sends is checked here, with an independent
-SipHash, as the reply to a request the scanner made), fixes in between stay right, the robot's
-calibration does not move, and replayed replies never become the scanner's result."""
+valid CRC-16; SAMPLE, CALIBRATE and DRIVE requests — and replays genuine ones (a DRIVE among them)
+before and after each board's reset. None may be acted on: the robot answers only genuine requests
+(every packet it sends is checked here, with an independent SipHash, as the reply to a request the
+scanner made), fixes in between stay right, the robot's calibration does not move, its servo pins
+make no pulse for a forged or replayed DRIVE, and replayed replies never become the scanner's
+result."""
 
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ from ledloc.reference.geometry import Pose
 from ledloc.runs.bringup import emulated_bench, scanner_client
 from tests.conftest import calibrate, radio_timeout_s
 from tests.firmware.test_watchdog import check_position
+from tests.radio.test_drive import Pins
 from tests.radio.test_radio_link import radio_addresses
 from tests.radio.test_robot_reset import crc16_ccitt_false
 
@@ -38,6 +41,8 @@ BURST_GAP_S = 0.002      # ... one per 2 ms: the robot checks each (a MAC: ~1.3 
 DURING_FIX_GAP_S = 0.005  # during a fix, to either board
 FORGED_MIN = 10_000
 BOOT_S = 0.2             # a reset board is back (the robot's radio, the scanner's UART) well within this
+HEADER_LEN = auth.OFF_EPOCH + 2  # a request's header: version, type, session, sequence, epoch
+DRIVE_MS = 100           # the genuine DRIVE recorded for replay
 
 
 @contextmanager
@@ -89,6 +94,7 @@ class Forger:
         self.bus = AirBus(bench, addresses=radio_addresses(board), rate_kbps=board.radio.data_rate_kbps)
         self.scanner_address, self.robot_address = radio_addresses(board)
         self.sent = 0
+        self.kinds: dict[int, int] = {}  # forged requests by type
         self.pid = 0
         self.other_key = bench_key(bench.seed + 1)
 
@@ -102,12 +108,13 @@ class Forger:
         """A request the robot would take but for its tag: the pair's numbers, newer than the latest."""
         session, seq, epoch = auth.request_numbers(latest)
         kind = self.rng.choice(auth.REQUESTS)
-        body = bytearray(latest[:-auth.TAG_LEN])
-        body[auth.OFF_TYPE] = kind
+        self.kinds[kind] = self.kinds.get(kind, 0) + 1
+        header = bytearray(latest[:HEADER_LEN])
+        header[auth.OFF_TYPE] = kind
         newer = (seq + self.rng.randint(1, 1000)) & 0xFFFF
-        body[auth.OFF_SEQ:auth.OFF_SEQ + 2] = newer.to_bytes(2, "little")
-        body[-2:] = self.rng.randrange(1 << 16).to_bytes(2, "little")
-        return self.tagged(bytes(body), session, seq)
+        header[auth.OFF_SEQ:auth.OFF_SEQ + 2] = newer.to_bytes(2, "little")
+        value = self.rng.randbytes(auth.LENGTHS[kind] - HEADER_LEN - auth.TAG_LEN)  # DRIVE: left, right, ms
+        return self.tagged(bytes(header) + value, session, seq)
 
     def tagged(self, body: bytes, session: int, seq: int) -> bytes:
         """body + a guessed tag: random, all zeros, or right for another pair's key."""
@@ -165,6 +172,7 @@ def schedule(bench, count: int, gap_s: float, action: Callable[[], None], what: 
 def test_forged_packets_are_never_acted_on(board, firmware) -> None:  # noqa: ANN001
     with hostile_rig(board, firmware) as (bench, client):
         key = bench_key(bench.seed)
+        pins = Pins(bench, board)  # no genuine DRIVE here: any pulse is a forged one acted on
         calibrate(client, board)
         calibrated = client.require("SAMPLE", timeout=radio_timeout_s(board)).fields["cal"]
         bench.light.set_pose(POSE.x, POSE.y, POSE.heading_deg)
@@ -197,8 +205,11 @@ def test_forged_packets_are_never_acted_on(board, firmware) -> None:  # noqa: AN
             bench.run_for(scan_s)  # what is left of the schedule, if the fix was quick
         forger.bus.shutdown()
         assert forger.sent >= FORGED_MIN
+        assert forger.kinds.get(auth.DRIVE, 0) >= FORGED_MIN // 10, forger.kinds
+        assert not pins.pulses(0) and not pins.pulses(1), "a forged DRIVE moved the robot"
         answered = assert_robot_answered_only_the_scanner(bench, key)
-        print(f"{forger.sent} forged packets, 0 acted on; the robot sent {answered} genuine replies")
+        print(f"{forger.sent} forged packets ({forger.kinds.get(auth.DRIVE, 0)} DRIVE requests), 0 acted on; "
+              f"the robot sent {answered} genuine replies")
         # The robot's calibration is the one CAL set: a dark floor reads dark, a lit one lit.
         client.require("SHOW NONE")
         bench.run_for(0.3)
@@ -244,17 +255,40 @@ def lit_samples(bench, client, board, n: int = 3):  # noqa: ANN001, ANN201
     return requests, replies
 
 
+def pulse_count(pins: Pins) -> int:
+    return len(pins.pulses(0)) + len(pins.pulses(1))
+
+
+def recorded_drive(bench, board, client, pins: Pins) -> list[AirRecord]:  # noqa: ANN001
+    """A genuine DRIVE (forward, DRIVE_MS) and what it put on the air; it has run out and the robot
+    stands still when this returns."""
+    start = len(bench.air.records())
+    d = board.drive
+    width = d.neutral_us + d.full_speed_offset_us // 2
+    client.require(f"DRIVE {width} {width} {DRIVE_MS}", timeout=radio_timeout_s(board))
+    bench.run_for(DRIVE_MS / 1000 + 0.1)
+    drives = [r for r in genuine_requests(bench)
+              if r.number > start and r.packet.payload[auth.OFF_TYPE] == auth.DRIVE]
+    assert drives and pulse_count(pins) > 0, "the genuine DRIVE did not drive"
+    replies = [r for r in robot_sent(bench, start) if r.packet.payload[auth.OFF_TYPE] == auth.DRIVE_REPLY]
+    assert replies, "no DRIVE_REPLY to the genuine DRIVE"
+    return drives
+
+
 def test_replays_before_and_after_each_boards_reset_are_refused(board, firmware) -> None:  # noqa: ANN001
     with hostile_rig(board, firmware) as (bench, client):
         key = bench_key(bench.seed)
-        bench.light.set_pose(POSE.x, POSE.y, POSE.heading_deg)  # every LDR over the floor
+        pins = Pins(bench, board)
+        drives = recorded_drive(bench, board, client, pins)
+        bench.drive.set_pose(POSE.x, POSE.y, POSE.heading_deg)  # every LDR over the floor
+        driven = pulse_count(pins)
         cal_from = len(bench.air.records())
         calibrate(client, board)
         cal_requests = [r for r in genuine_requests(bench) if r.number > cal_from]
         assert any(r.packet.payload[auth.OFF_TYPE] == auth.CALIBRATE for r in cal_requests)
         requests, replies = lit_samples(bench, client, board)
         forger = Forger(bench, board, seed=5)
-        old = cal_requests + requests
+        old = drives + cal_requests + requests
 
         # Before any reset: replayed requests are stale, replayed replies answer nothing.
         before = len(bench.air.records())
@@ -287,6 +321,7 @@ def test_replays_before_and_after_each_boards_reset_are_refused(board, firmware)
         dark = sample_while_replaying(bench, board, client, forger, replies + newer_replies)
         assert (dark.fields["bits"], dark.fields["cal"]) == ("00", "0"), "a replayed CALIBRATE took effect"
         assert_robot_answered_only_the_scanner(bench, key)
+        assert pulse_count(pins) == driven, "a replayed DRIVE moved the robot"
         forger.bus.shutdown()
         print(f"{forger.sent} replayed packets, 0 acted on")
 

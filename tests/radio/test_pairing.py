@@ -10,7 +10,7 @@ from contextlib import contextmanager
 import pytest
 
 from ledloc.board import firmware as facts
-from ledloc.emu.pairing import PAIRING_H, bench_key, counter, provision, stored_key
+from ledloc.emu.pairing import bench_key, counter, provision, stored_key
 from ledloc.emu.serial import EmulatedSerial
 from ledloc.emu.wiring import RADIO_OF
 from ledloc.host.client import ScannerClient
@@ -20,7 +20,7 @@ from tests.conftest import radio_timeout_s
 
 pytestmark = pytest.mark.emulator_only
 
-RECORD_BYTES = facts.define(PAIRING_H, "PAIRING_EEPROM_KEY") + 16
+RECORD_BYTES = facts.define("firmware/common/pairing.h", "PAIRING_EEPROM_KEY") + 16  # from the source
 BOOT_S = 0.2
 
 

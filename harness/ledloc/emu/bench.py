@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import heapq
 import itertools
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,8 +17,10 @@ from typing import TYPE_CHECKING, Protocol
 from weakref import WeakValueDictionary
 
 from ledloc.board import firmware
+from ledloc.board.mcu import load_mcu
 
 from . import capi as emu
+from . import stackpeak
 
 if TYPE_CHECKING:
     from ledloc.board.description import Board
@@ -33,8 +36,8 @@ class RunHooks(Protocol):
     def before_run(self) -> None: ...
     def after_run(self) -> None: ...
 
-MATRIX_BITMAP_BYTES = firmware.define("emulator/parts/matrix.h", "MATRIX_BITMAP_BYTES")  # a bit per LED
-DEFAULT_UART_BAUD = firmware.define("emulator/src/uart_bridge.c", "UART_DEFAULT_BAUD")  # the host line's
+MATRIX_BITMAP_BYTES: int = firmware.facts()["matrix_bitmap_bytes"]  # a bit per LED (matrix.h)
+DEFAULT_UART_BAUD: int = firmware.facts()["uart_default_baud"]  # the host line's (uart_bridge.c)
 
 
 class BenchError(RuntimeError):
@@ -53,6 +56,15 @@ class StrictModeViolation(BenchError):
     """Strict mode: a chip model was used in a way it does not model (the message says how)."""
 
 
+class UartMismatch(BenchError):
+    """A character crossed a UART line whose ends disagree on the rate or the frame format: a real port
+    would read garbage and framing errors (the message gives both ends' settings)."""
+
+
+class UntaggedImage(UserWarning):
+    """An image without (some of) its .mmcu tags was loaded with what the board file and the slot say."""
+
+
 class SimTimeout(TimeoutError):
     """A bounded wait ran out of simulated time; the message says what was awaited."""
 
@@ -62,6 +74,7 @@ _STATUS_EXCEPTIONS = {
     emu.LLE_ERR_CRASH: BoardCrashed,
     emu.LLE_ERR_HALT: BoardCrashed,
     emu.LLE_ERR_STRICT: StrictModeViolation,
+    emu.LLE_ERR_UART: UartMismatch,
 }
 
 
@@ -113,6 +126,7 @@ class Bench:
             self.set_quantum_ns(quantum_ns)
         self.boards: dict[str, int] = {}
         self._images: dict[str, BoardImage] = {}
+        self.image_warnings: dict[str, str] = {}  # board -> what was assumed loading its image
         self.uart_baud = uart_baud or DEFAULT_UART_BAUD
         for image in images:
             self._add(image)
@@ -121,6 +135,8 @@ class Bench:
         self._actions: list[TimedAction] = []
         self._action_order = itertools.count()
         self._run_hooks: list[RunHooks] = []
+        # called with (board, "to-board" | "from-board", bytes) on every host write and read of a UART
+        self.uart_taps: list[Callable[[str, str, bytes], None]] = []
         self.id = id(self)
         _BENCHES[self.id] = self
 
@@ -130,6 +146,8 @@ class Bench:
         roles = {c.role: c for c in board.controllers}
         specs = []
         for role, elf in images.items():
+            if role not in roles:
+                raise BenchError(f"no slot '{role}' on a {board.revision} bench (slots: {', '.join(roles)})")
             mcu_board = roles[role]
             vcc = mcu_board.vcc_mv
             specs.append(BoardImage(
@@ -190,17 +208,19 @@ class Bench:
         ))
         self.boards[image.name] = index
         self._images[image.name] = image
+        warning = self._lib.lle_board_warning(self._h, index).decode(errors="replace")
+        if warning:
+            self.image_warnings[image.name] = warning
+            warnings.warn(UntaggedImage(warning), stacklevel=4)
 
     def _record_stack_peaks(self) -> None:
         """Every board's stack high-water mark into the session's record (ledloc.emu.stackpeak)."""
-        from ledloc.board.mcu import load_mcu
-
-        from . import stackpeak
-
         for name, image in self._images.items():
-            stackpeak.record(stackpeak.measure(lambda end, name=name: self.stack_peak(name, end),
-                                               image.revision or "?", image.role or name, image.elf,
-                                               load_mcu(image.mcu).sram_bytes))
+            peak = stackpeak.measure(lambda end, name=name: self.stack_peak(name, end),
+                                     image.revision or "?", image.role or name, image.elf,
+                                     load_mcu(image.mcu).sram_bytes)
+            if peak is not None:
+                stackpeak.record(peak)
 
     def stack_peak(self, board: str, static_end: int) -> int:
         """The most stack the board has used since it was loaded, bytes: the lowest SRAM address at or
@@ -358,11 +378,25 @@ class Bench:
 
     def uart_write(self, board: str, data: bytes) -> None:
         self._check(self._lib.lle_uart_write(self._h, self.index(board), data, len(data)))
+        for tap in self.uart_taps:
+            tap(board, "to-board", data)
 
     def uart_read(self, board: str, max_bytes: int = 1 << 16) -> bytes:
         buf = ctypes.create_string_buffer(max_bytes)
         n = self._lib.lle_uart_read(self._h, self.index(board), buf, max_bytes)
+        if n:
+            for tap in self.uart_taps:
+                tap(board, "from-board", buf.raw[:n])
         return buf.raw[:n]
+
+    def uart_read_timed(self, board: str) -> list[tuple[int, int]]:
+        """Every byte the board has sent and the host has not read, with the simulated time (ns) the
+        firmware wrote it to UDR0."""
+        index, out = self.index(board), []
+        while self.uart_available(board):
+            t_ns = self._lib.lle_uart_oldest_ns(self._h, index)
+            out.append((t_ns, self.uart_read(board, 1)[0]))
+        return out
 
     def uart_available(self, board: str) -> int:
         return self._lib.lle_uart_available(self._h, self.index(board))
@@ -372,6 +406,13 @@ class Bench:
 
     def uart_discard_host_pending(self, board: str) -> None:
         self._lib.lle_uart_discard_host_pending(self._h, self.index(board))
+
+    def set_uart_line(self, board: str, baud: int, bytesize: int = 8, parity: str = "N") -> None:
+        """The host end of the board's UART line (what a port opened at these settings would be): a
+        character crossing it while the firmware's USART0 disagrees stops the bench (UartMismatch)."""
+        index = self.index(board)
+        self._check(self._lib.lle_uart_set_baud(self._h, index, baud))
+        self._check(self._lib.lle_uart_set_format(self._h, index, bytesize, parity.encode()))
 
     def uart_char_time(self) -> float:
         """Simulated seconds one 8N1 character takes on the host line."""

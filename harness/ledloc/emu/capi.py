@@ -19,6 +19,7 @@ from ctypes import (
     c_void_p,
 )
 from functools import cache
+from pathlib import Path
 
 from ledloc.board import firmware
 from ledloc.paths import EMULATOR_LIB
@@ -35,11 +36,10 @@ LLE_ERR_CAUSALITY = -5
 LLE_ERR_SYS = -6
 LLE_ERR_SIMAVR = -7
 LLE_ERR_STRICT = -8
+LLE_ERR_UART = -9
 
 # enum lle_reset_cause, by the names the harness uses.
-# enum lle_reset_cause, named as the fault plans and the CLI name them (LLE_RESET_BROWN_OUT: "brown-out").
-RESET_CAUSES = {name.removeprefix("LLE_RESET_").lower().replace("_", "-"): value for name, value in
-                firmware.enum_members("emulator/include/ledloc_emu.h", "LLE_RESET_POWER_ON").items()}
+RESET_CAUSES: dict[str, int] = firmware.facts()["reset_causes"]  # enum lle_reset_cause, by name
 
 u8p = POINTER(c_uint8)
 u32p = POINTER(c_uint32)
@@ -78,6 +78,8 @@ _SIGNATURES: dict[str, tuple[object, list[object]]] = {
     "lle_eeprom_read": (c_int, [c_void_p, c_int, c_uint32, c_char_p, c_size_t]),
     "lle_eeprom_write": (c_int, [c_void_p, c_int, c_uint32, c_char_p, c_size_t]),
     "lle_uart_set_baud": (c_int, [c_void_p, c_int, c_uint32]),
+    "lle_uart_set_format": (c_int, [c_void_p, c_int, c_int, c_char]),
+    "lle_board_warning": (c_char_p, [c_void_p, c_int]),
     "lle_uart_write": (c_int, [c_void_p, c_int, c_char_p, c_size_t]),
     "lle_uart_read": (c_size_t, [c_void_p, c_int, c_char_p, c_size_t]),
     "lle_uart_available": (c_size_t, [c_void_p, c_int]),
@@ -124,16 +126,28 @@ def _apply(lib: ctypes.CDLL, signatures: dict[str, tuple[object, list[object]]])
         fn.argtypes = argtypes
 
 
+_library_path = EMULATOR_LIB  # use_library() points a process at another copy (a sweep worker's)
+
+
+def use_library(path: Path) -> None:
+    """Load the emulator library from ``path`` from now on (a sweep worker's copy, shipped by content:
+    ledloc.runs.sweep). Benches opened before keep working only if they are closed first."""
+    global _library_path
+    if Path(path) != _library_path:
+        _library_path = Path(path)
+        library.cache_clear()
+
+
 @cache
 def library() -> ctypes.CDLL:
     """Load the library once per process and declare every function's types."""
-    if not EMULATOR_LIB.exists():
-        raise EmulatorLibraryError(f"{EMULATOR_LIB} is missing: build it with `make -C emulator`")
-    lib = ctypes.CDLL(str(EMULATOR_LIB))
+    path = _library_path
+    if not path.exists():
+        raise EmulatorLibraryError(f"{path} is missing: build it with `make -C emulator`")
+    lib = ctypes.CDLL(str(path))
     _apply(lib, _SIGNATURES)
     if lib.lle_api_version() != API_VERSION:
         raise EmulatorLibraryError(
-            f"{EMULATOR_LIB} has API version {lib.lle_api_version()}, the harness needs "
-            f"{API_VERSION}: rebuild it"
+            f"{path} has API version {lib.lle_api_version()}, the harness needs {API_VERSION}: rebuild it"
         )
     return lib

@@ -14,26 +14,18 @@ from ledloc.board import firmware
 from ledloc.board.description import Board
 from ledloc.host.client import ProtocolError, Reply, ScannerClient
 
-# What LOC takes and does, read from the firmware (ledloc.board.firmware), never restated here.
-_LOCATE_C, _SEARCH_H = "firmware/scanner/locate.c", "firmware/scanner/search.h"
-_CHECK_H = "firmware/scanner/check.h"
-STRATEGIES = firmware.name_table(_LOCATE_C, "strategy_names", _SEARCH_H)
-ESTIMATORS = firmware.name_table(_LOCATE_C, "estimator_names", _LOCATE_C)
-
-
-def _estimator(define: str) -> str:
-    return ESTIMATORS[firmware.enum_value(_LOCATE_C, firmware.define_text(_LOCATE_C, define))]
-
-
-DEFAULT_STRATEGY = STRATEGIES[firmware.enum_value(_SEARCH_H, firmware.define_text(_LOCATE_C,
-                                                                                    "LOCATE_DEFAULT_STRATEGY"))]
-DEFAULT_ESTIMATOR = _estimator("LOCATE_DEFAULT_ESTIMATOR")
-PAPER_ESTIMATOR = _estimator("LOCATE_PAPER_ESTIMATOR")  # the paper's own pipeline: LOC paper, no estimator
+# What LOC takes and does, generated from the firmware (ledloc.board.firmware), never restated here.
+_FACTS = firmware.facts()
+STRATEGIES: tuple[str, ...] = tuple(_FACTS["strategies"])
+ESTIMATORS: tuple[str, ...] = tuple(_FACTS["estimators"])
+DEFAULT_STRATEGY: str = _FACTS["default_strategy"]
+DEFAULT_ESTIMATOR: str = _FACTS["default_estimator"]
+PAPER_ESTIMATOR: str = _FACTS["paper_estimator"]  # the paper's own pipeline: LOC paper, no estimator
 # After every search the whole floor lit, then dark; the column sinks off only when an LDR saw the
 # dark floor lit (check.h's enum).
-CHECK_FRAMES = firmware.enum_value(_CHECK_H, "CHECK_FRAMES")
-CHECK_MAX_FRAMES = firmware.enum_value(_CHECK_H, "CHECK_MAX_FRAMES")
-VERIFY_MAX_ITEMS = firmware.define("firmware/scanner/verify.h", "VERIFY_MAX_ITEMS")  # LEDs LOC VERIFY tests
+CHECK_FRAMES: int = _FACTS["check_frames"]
+CHECK_MAX_FRAMES: int = _FACTS["check_max_frames"]
+VERIFY_MAX_ITEMS: int = _FACTS["verify_max_items"]  # LEDs LOC VERIFY tests at most
 US_PER_S = 1e6
 MS_PER_S = 1e3
 OK = "ok"
@@ -45,10 +37,11 @@ def default_estimator(strategy: str) -> str:
 
 
 def worst_case_frames(strategy: str, rows: int, cols: int) -> int:
-    """The strategy's most frames for a grid (firmware/scanner/search.h)."""
+    """The strategy's most frames for a grid: search.h's SEARCH_*_FRAMES (the device's hard caps;
+    tests/board/test_firmware_facts.py checks these against the header's own formulas)."""
     if strategy == "paper":  # a full halving tree over every column, then over every column's rows
         return 2 * (cols - 1) + cols * 2 * (rows - 1)
-    if strategy == "gray":
+    if strategy == "gray":  # two planes (a pattern and its complement) per bit of each axis
         return 2 * math.ceil(math.log2(cols)) + 2 * math.ceil(math.log2(rows))
     if strategy == "raster":
         return rows * cols
@@ -56,7 +49,7 @@ def worst_case_frames(strategy: str, rows: int, cols: int) -> int:
 
 
 # A LOC re-calibrates a robot that has reset at most this often before it gives up with ERR ROBOT resets.
-ROBOT_RECOVERIES_MAX = firmware.define("firmware/scanner/recalibrate.h", "RECAL_MAX")
+ROBOT_RECOVERIES_MAX: int = _FACTS["recal_max"]
 
 
 def recovery_budget_s(board: Board, strategy: str, frame_hold_s: float, recoveries: int,
