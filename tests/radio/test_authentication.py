@@ -43,6 +43,10 @@ FORGED_MIN = 10_000
 BOOT_S = 0.2             # a reset board is back (the robot's radio, the scanner's UART) well within this
 HEADER_LEN = auth.OFF_EPOCH + 2  # a request's header: version, type, session, sequence, epoch
 DRIVE_MS = 100           # the genuine DRIVE recorded for replay
+# Replayed replies to a SAMPLE in flight, one per 2 ms: a 32-byte packet is ~0.33 ms on the air, so at
+# one per 1 ms a third of the air is taken and the robot's reply (or the scanner's ACK of it) collides
+# often enough, with the robot's ARD, that a whole exchange can fail; the test is about the tag.
+REPLAY_GAP_S = 0.002
 
 
 @contextmanager
@@ -226,14 +230,14 @@ def replay(forger: Forger, records: list[AirRecord], address: bytes) -> None:
 
 
 def sample_while_replaying(bench, board, client, forger: Forger, replies: list[AirRecord]):  # noqa: ANN001, ANN201
-    """SAMPLE on a dark floor while recorded (lit) replies are replayed to the scanner every 1 ms. The
+    """SAMPLE on a dark floor while recorded (lit) replies are replayed to the scanner every 2 ms. The
     SAMPLE asks for the recorded replies' frame number, so that their frame echo fits: only the tag
     can tell them from the robot's answer."""
     client.require("SHOW NONE")
     bench.run_for(0.3)
     frame = int.from_bytes(replies[0].packet.payload[2:4], "little")  # SAMPLE_REPLY's frame echo
     replies = [r for r in replies if int.from_bytes(r.packet.payload[2:4], "little") == frame]
-    gap = 0.001
+    gap = REPLAY_GAP_S
     count = int(radio_timeout_s(board) / gap)
     schedule(bench, count, gap, lambda: forger.send(replies[forger.sent % len(replies)].packet,
                                                      replies[forger.sent % len(replies)].packet.payload,

@@ -39,7 +39,8 @@ LLE_ERR_STRICT = -8
 LLE_ERR_UART = -9
 
 # enum lle_reset_cause, by the names the harness uses.
-RESET_CAUSES: dict[str, int] = firmware.facts()["reset_causes"]  # enum lle_reset_cause, by name
+# In the enum's order (the facts file sorts its keys), as messages list them.
+RESET_CAUSES: dict[str, int] = dict(sorted(firmware.facts()["reset_causes"].items(), key=lambda kv: kv[1]))
 
 u8p = POINTER(c_uint8)
 u32p = POINTER(c_uint32)
