@@ -331,3 +331,32 @@ def test_replays_before_and_after_each_boards_reset_are_refused(board, firmware)
 
         calibrate(client, board)
         check_position(board, POSE, locate(client, board, STRATEGY))
+
+
+def test_forged_and_replayed_requests_do_not_keep_a_drive_going(board, firmware) -> None:  # noqa: ANN001
+    """The silence timeout restarts only on an accepted request: a 10 s DRIVE, then for 1 s nothing
+    from the scanner but forged requests and replays of that DRIVE every 5 ms, and the pulses end
+    within the timeout of the DRIVE as if the air were quiet (tests/radio/test_drive.py's bound)."""
+    with hostile_rig(board, firmware) as (bench, client):
+        d = board.drive
+        pins = Pins(bench, board)
+        start = len(bench.air.records())
+        width = d.neutral_us + 300
+        client.require(f"DRIVE {width} {width} 10000", timeout=radio_timeout_s(board))
+        request = [r for r in genuine_requests(bench) if r.number > start][-1]
+        assert request.packet.payload[auth.OFF_TYPE] == auth.DRIVE
+        forger = Forger(bench, board, seed=23)
+
+        def hostile(request: AirRecord = request) -> None:
+            if forger.rng.randrange(2):
+                forger.to_robot(request)
+            else:  # the DRIVE itself, replayed
+                forger.send(request.packet, request.packet.payload, forger.robot_address)
+
+        schedule(bench, int(1.0 / DURING_FIX_GAP_S), DURING_FIX_GAP_S, hostile, "hostile, while driving")
+        bench.run_for(1.05)
+        forger.bus.shutdown()
+        pulses = pins.pulses(0)
+        driven = pulses[-1][0] - pulses[0][0] + d.frame_us * 1e-6
+        assert driven <= d.silence_timeout_ms / 1000 + 2e-6, f"hostile packets kept it driving {driven:.3f} s"
+        assert abs(bench.drive.wheel_speed(0)) < 1e-9 and abs(bench.drive.wheel_speed(1)) < 1e-9
