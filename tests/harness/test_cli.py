@@ -22,6 +22,7 @@ from ledloc.board import Board
 from ledloc.board.wiring import LATCH_BITS
 from ledloc.build import build_firmware
 from ledloc.commands.floorplot import ESTIMATE_COLOUR, TRUE_COLOUR
+from ledloc.emu import radio_auth as auth
 from ledloc.emu.canbus import ACK_BIT
 from ledloc.emu.vcd import read_vcd
 from ledloc.faults.effects import led_effect, sure_seers
@@ -395,7 +396,12 @@ def test_trace_writes_a_vcd_and_a_radio_log_of_the_fix(board: Board, tmp_path: P
 
     packets = list(can.LogReader(str(log)))
     acks = [p for p in packets if p.arbitration_id >> ACK_BIT & 1]
-    exchanges = frames + CHECK_FRAMES  # the search's frames, then the check frames, each sampled once
+    # A fresh bench: the robot's epoch moved on at its boot, so the scanner's first request is for an
+    # older one and gets an EPOCH_REPLY, then goes again at once (one more request and reply, no retry).
+    # A frame is its length byte, then the payload: the type is the payload's second byte.
+    epoch_replies = [p for p in packets if p not in acks and p.data[1 + auth.OFF_TYPE] == auth.EPOCH_REPLY]
+    exchanges = frames + CHECK_FRAMES + len(epoch_replies)  # the search's frames, the check frames
+    assert len(epoch_replies) == 1
     assert retries == 0 and len(packets) == 4 * exchanges and len(acks) == 2 * exchanges
 
 
