@@ -48,7 +48,8 @@ int main(int argc, char **argv)
 
     const uint16_t session = 7, seq = 1234;
     uint8_t request[RADIO_MAX_MESSAGE], reply[RADIO_MAX_MESSAGE];
-    radio_request_t req = { RADIO_MSG_SAMPLE_REQUEST, session, seq, 3, 42 };
+    radio_request_t req = { .type = RADIO_MSG_SAMPLE_REQUEST, .session = session, .seq = seq, .epoch = 3,
+                            .value = 42 };
     uint8_t request_len = radio_proto_encode_request(key_byte, &req, request);
     radio_msg_t msg;
     memset(&msg, 0, sizeof msg);
