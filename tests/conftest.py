@@ -15,6 +15,13 @@ from ledloc.host.client import ScannerClient
 from ledloc.runs.bringup import emulated_scanner
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Modules marked heavy first. A stable sort: each module's tests stay together and in their order
+    (its module fixtures set up once); the workers then end on short tests, not one of them alone on a
+    30 s property suite while the other has finished."""
+    items.sort(key=lambda item: item.get_closest_marker("heavy") is None)
+
+
 @pytest.fixture(scope="module")
 def rig(board: Board, firmware: dict[str, Path]) -> Iterator[tuple[Bench, ScannerClient]]:
     """One booted bench and its scanner client for a whole module: hypothesis examples follow one

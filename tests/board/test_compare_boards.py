@@ -17,7 +17,7 @@ from ledloc.commands.compare_boards import TOLERANCES
 from ledloc.paths import REPO_ROOT
 from ledloc.reference.optics import Model
 
-pytestmark = [pytest.mark.emulator_only, pytest.mark.board_independent]
+pytestmark = [pytest.mark.emulator_only, pytest.mark.board_independent, pytest.mark.heavy]
 BOARDS = REPO_ROOT / "fixtures" / "boards"
 POSES = "4"
 

@@ -22,7 +22,8 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.board_independent  # names its revision, or needs none: once per CI run
+# names its revision, or needs none: once per CI run
+pytestmark = [pytest.mark.board_independent, pytest.mark.heavy]
 
 HERE = Path(__file__).resolve().parent
 BOARD = "rev-a"

@@ -19,7 +19,7 @@ from ledloc.runs.oracle import Reference, check_estimate
 from ledloc.runs.poses import seeded_poses
 from ledloc.runs.survey import SURVEY_KINDS, draw_case, run_case
 
-pytestmark = pytest.mark.emulator_only
+pytestmark = [pytest.mark.emulator_only, pytest.mark.heavy]
 
 CASES = 20  # per kind: one miss is 95 %
 REPORTED_AT_LEAST = 0.95

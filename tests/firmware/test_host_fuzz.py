@@ -19,7 +19,8 @@ from ledloc.testing.examples import examples
 
 from .test_host_protocol import LINE_MAX, NOT_A_COMMAND, expected_error, send, stat, with_sum
 
-pytestmark = pytest.mark.emulator_only  # the module's bench is shared by many examples (tests/conftest.py)
+# the module's bench is shared by many examples (tests/conftest.py)
+pytestmark = [pytest.mark.emulator_only, pytest.mark.heavy]
 
 LINES_PER_EXAMPLE = 100
 EXAMPLES = 100  # x LINES_PER_EXAMPLE = the 10 000 lines a CI run must send at least

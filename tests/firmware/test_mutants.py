@@ -11,6 +11,8 @@ import pytest
 from ledloc.board.mutants import CATALOGUE, Mutant, load_catalogue, sample, write_catalogue
 from ledloc.build import BuildError, build_firmware, build_mutants
 
+pytestmark = pytest.mark.heavy
+
 FIRMWARE = CATALOGUE.parent
 MUTANTS = load_catalogue()
 LAYERS = {"search", "estimate", "display", "robot", "radio", "check", "timing", "watchdog"}

@@ -27,7 +27,7 @@ from ledloc.host.client import ScannerClient
 from ledloc.host.locate import Fix
 from ledloc.paths import REPO_ROOT
 
-pytestmark = pytest.mark.board_independent
+pytestmark = [pytest.mark.board_independent, pytest.mark.heavy]
 
 DOCS = REPO_ROOT / "docs" / "api"
 HARNESS = REPO_ROOT / "harness"

@@ -516,6 +516,7 @@ def test_identify_runs_a_foreign_image_with_one_warning_line(board: Board) -> No
 
 
 @pytest.mark.emulator_only
+@pytest.mark.board_independent  # the trace's start (before the first instruction), not the board's wiring
 def test_trace_records_from_power_up(board: Board, tmp_path: Path) -> None:
     """The VCD starts before the first instruction: the scanner driver's radio set-up is in it."""
     vcd, log = tmp_path / "fix.vcd", tmp_path / "fix.asc"
@@ -571,6 +572,7 @@ def dask_port_taken() -> Iterator[None]:
 
 
 @pytest.mark.emulator_only
+@pytest.mark.board_independent  # the --image option's mechanics on each command: once per CI run
 @pytest.mark.parametrize("command", MULTI_BENCH.values(), ids=MULTI_BENCH.keys())
 def test_a_tag_less_image_runs_on_every_bench_of_the_command_with_one_warning(board: Board, tmp_path: Path,
                                                                                command: list[str],

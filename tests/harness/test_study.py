@@ -22,6 +22,8 @@ from ledloc.board.description import load_board
 from ledloc.commands.study import ERROR, FULL, NEIGHBOURS, PIPELINES, figures, read_csv
 from ledloc.paths import REPO_ROOT
 
+pytestmark = pytest.mark.heavy
+
 TIMEOUT_S = 300
 SIGMAS = 4  # deterministic seeds, but the figures are sampled: allow 4 standard errors
 GRIDS = (16, 32)

@@ -28,6 +28,8 @@ from ledloc.emu import radio_auth as auth
 from ledloc.emu.canbus import ACK_BIT, payload_of
 from ledloc.paths import REPO_ROOT
 
+pytestmark = pytest.mark.heavy
+
 TIMEOUT_S = 120
 SPI_H = REPO_ROOT / "firmware" / "common" / "spi.h"
 NRF24_W_TX_PAYLOAD = 0xA0  # nRF24L01+ Product Specification §8.3.1 Table 20
@@ -115,18 +117,24 @@ def whole_trace(board: Board, tmp_path_factory: pytest.TempPathFactory) -> tuple
     return vcd, log, done.stdout
 
 
+@pytest.fixture(scope="module")
+def whole_vcd(whole_trace) -> tuple[dict[str, int], dict[str, list[tuple[int, int]]], list[int]]:
+    """The whole trace's VCD as read_vcd_independently reads it, once for the module (a read is ~10 s)."""
+    return read_vcd_independently(whole_trace[0])
+
+
 @pytest.mark.emulator_only
-def test_vcd_has_one_value_per_signal_per_timestamp(whole_trace) -> None:
-    widths, changes, times = read_vcd_independently(whole_trace[0])
+def test_vcd_has_one_value_per_signal_per_timestamp(whole_vcd) -> None:
+    widths, changes, times = whole_vcd
     assert widths["bus"] == 8 and len(times) > 1000 and changes["bus"]
 
 
 @pytest.mark.emulator_only
 @pytest.mark.parametrize("role", ["scanner", "robot"])
-def test_spi_pins_carry_every_byte_at_the_configured_clock(whole_trace, board: Board, role: str) -> None:
+def test_spi_pins_carry_every_byte_at_the_configured_clock(whole_vcd, board: Board, role: str) -> None:
     """Decoding the pins gives the byte vectors' values (collapsed: the vectors show changes), the
     SCK period within a byte is F_CPU / SPI_CLOCK_DIVIDER, and the scanner sent W_TX_PAYLOAD."""
-    _, changes, _ = read_vcd_independently(whole_trace[0])
+    _, changes, _ = whole_vcd
     mosi, miso, rises = decode_spi(changes, role)
     assert len(mosi) > 100, f"{role}: {len(mosi)} SPI bytes on the pins"
     assert collapsed(mosi) == [v for _, v in changes[f"{role}_spi_out"]][-len(collapsed(mosi)):]
@@ -141,13 +149,12 @@ def test_spi_pins_carry_every_byte_at_the_configured_clock(whole_trace, board: B
 
 
 @pytest.mark.emulator_only
-def test_radio_log_reads_back_without_warnings_on_the_vcd_time_base(whole_trace, caplog) -> None:
+def test_radio_log_reads_back_without_warnings_on_the_vcd_time_base(whole_trace, whole_vcd, caplog) -> None:
     """Every message has a CAN FD data length holding the payload's true length; ACKs are data frames;
     each packet that is not an ACK ends within CE_TO_PACKET_END_NS of a CE rising edge in the VCD (the
     old log started at 0 where the VCD was 0.209 s on)."""
-    vcd, log, _ = whole_trace
-    messages = read_log(log, caplog)
-    _, changes, times = read_vcd_independently(vcd)
+    messages = read_log(whole_trace[1], caplog)
+    _, changes, times = whole_vcd
     assert messages and not any(m.is_remote_frame for m in messages)
     lengths = {len(payload_of(m)) for m in messages}
     # an ACK (no payload), a sample request and its reply (docs/radio-protocol.md "Types")

@@ -13,7 +13,7 @@ from ledloc.runs.accuracy import check_figures, device_estimate, figures, refere
 from ledloc.runs.oracle import Reference
 from ledloc.runs.poses import seeded_poses
 
-pytestmark = pytest.mark.emulator_only
+pytestmark = [pytest.mark.emulator_only, pytest.mark.heavy]
 
 GUARD_SEED = 20261219
 # Poses per pipeline: a gray fix is ~0.15 s of wall time, a paper fix ~4x that.

@@ -25,7 +25,7 @@ from ledloc.runs.oracle import Disagreement, Reference, check_whole_fix
 from ledloc.testing.examples import examples
 from ledloc.testing.poses import off_floor_poses, poses
 
-pytestmark = pytest.mark.emulator_only
+pytestmark = [pytest.mark.emulator_only, pytest.mark.heavy]
 
 REGRESSION_FILE = Path(__file__).resolve().parents[2] / "fixtures" / "regression-poses.toml"
 FOUND_DIR = Path(__file__).resolve().parents[2] / "build" / "found-poses"  # per worker: no shared file

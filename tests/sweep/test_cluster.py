@@ -25,7 +25,7 @@ import pytest
 
 from ledloc.paths import REPO_ROOT
 
-pytestmark = [pytest.mark.emulator_only, pytest.mark.board_independent]
+pytestmark = [pytest.mark.emulator_only, pytest.mark.board_independent, pytest.mark.heavy]
 
 DASK = Path(sys.executable).with_name("dask")
 START_TIMEOUT_S = 90
