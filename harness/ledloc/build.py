@@ -72,9 +72,8 @@ def build_firmware(board: Board, mutation: str | None = None,
     extra = [f"MUTATION={mutation}"] if mutation else []
     if mutation and catalogue:
         extra.append(f"MUTANTS_FILE={Path(catalogue).resolve()}")
-    with build_lock():  # every core: a build holds the lock, so the others would only wait for it
-        _make("-C", "firmware", f"-j{os.cpu_count() or 1}", f"BOARD={board.path}", f"BUILD_DIR={out}",
-              f"PYTHON={sys.executable}", *extra)
+    with build_lock():
+        _make("-C", "firmware", f"BOARD={board.path}", f"BUILD_DIR={out}", f"PYTHON={sys.executable}", *extra)
     images = {role: out / f"{role}.elf" for role in IMAGES}
     if mutation:
         mutated = [role for role in IMAGES if (out / f"{role}-mutant-{mutation}.elf").is_file()]
