@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/radio_auth.py [--packets 1000000] [--seed 1] [--json FILE]
 
-1. The firmware's own receive checks (radio_proto_check + radio_proto_parse, SipHash-2-4), built for
+1. The firmware's own receive checks (radio_proto_check + the parse of each role, SipHash-2-4), built for
    the host (benchmarks/radio_auth_host.c), against --packets hostile packets: guessed tags on valid
    fields, tags under another key, bit flips of genuine packets. Accepted must be 0.
 2. The device cost on the emulator: cycles per MAC for a request and a reply

@@ -7,7 +7,7 @@
  * One genuine SAMPLE_REQUEST and SAMPLE_REPLY are made under the key; then each hostile packet is one
  * of: a request or a reply with every field valid and a guessed tag (random, or right under another
  * key), or a genuine packet with one bit flipped; the receiver's whole check (radio_proto_check, then
- * radio_proto_parse) must refuse every one. Prints one line:
+ * radio_proto_parse_request / _reply) must refuse every one. Prints one line:
  *   packets=<N> accepted=<n> tag=<n> length=<n> ns_per_packet=<host ns>
  */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime */
@@ -99,7 +99,8 @@ int main(int argc, char **argv)
         }
         }
         radio_result_t r = radio_proto_check(key_byte, p, len, session, seq);
-        if (r == RADIO_OK && radio_proto_parse(p, len, &msg) == RADIO_OK)
+        if (r == RADIO_OK
+            && (is_reply ? radio_proto_parse_reply : radio_proto_parse_request)(p, len, &msg) == RADIO_OK)
             accepted++;
         else if (r == RADIO_ERR_TAG)
             tag++;

@@ -279,14 +279,21 @@ static bool arg_result(hostproto_num_t r)
     return r == HOSTPROTO_NUM_OK;
 }
 
-bool hostproto_arg_uint(hostproto_args_t *args, uint32_t max, uint32_t *out)
+bool hostproto_arg_optional_uint(hostproto_args_t *args, uint32_t max, uint32_t *out, bool *present)
 {
     const char *token = hostproto_next_token(args);
-    if (token == NULL) {
-        hostproto_error("ARG", "missing-argument");
+    *present = token != NULL;
+    return token == NULL || arg_result(hostproto_parse_uint(token, max, out));
+}
+
+bool hostproto_arg_uint(hostproto_args_t *args, uint32_t max, uint32_t *out)
+{
+    bool present;
+    if (!hostproto_arg_optional_uint(args, max, out, &present))
         return false;
-    }
-    return arg_result(hostproto_parse_uint(token, max, out));
+    if (!present)
+        hostproto_error("ARG", "missing-argument");
+    return present;
 }
 
 bool hostproto_arg_hex_bytes(hostproto_args_t *args, uint8_t *out, uint8_t n)

@@ -111,6 +111,8 @@ hostproto_num_t hostproto_parse_hex_bytes(const char *token, uint8_t *out, uint8
 
 /* Handler helpers: on failure they send the terminal ERR ARG line and return false. */
 bool hostproto_arg_uint(hostproto_args_t *args, uint32_t max, uint32_t *out);
+/* An optional one: *present false (and *out unchanged) when no token is left. */
+bool hostproto_arg_optional_uint(hostproto_args_t *args, uint32_t max, uint32_t *out, bool *present);
 bool hostproto_arg_hex_bytes(hostproto_args_t *args, uint8_t *out, uint8_t n);
 bool hostproto_args_end(hostproto_args_t *args); /* false (and ERR) if a token is left */
 
@@ -128,6 +130,11 @@ void hostproto_end(void);                       /* "*HH\r\n" */
 /* The whole terminal line "ERR <code> <reason>". */
 void hostproto_error_P(const char *code_P, const char *reason_P);
 bool hostproto_terminal_sent(void);             /* since the current command started */
+
+/* A macro's expansion as a string literal: a board constant (a decimal literal of the generated
+ * header) put into a reply's literal at compile time, instead of printed at run time. */
+#define HOSTPROTO_STR_(x) #x
+#define HOSTPROTO_STR(x) HOSTPROTO_STR_(x)
 
 /* Literal-string conveniences (strings stay in flash). */
 #define hostproto_put_lit(s)      hostproto_put_str_P(PSTR(s))

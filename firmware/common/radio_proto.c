@@ -37,12 +37,19 @@
 #define OFF_EST_USED   (OFF_REPLY_BODY + 1u)
 #define OFF_EST_FLOATS (OFF_REPLY_BODY + 2u)
 
-/* DRIVE: left, right (i16), ms (u16), in that order, after the request header; DRIVE_REPLY: no body. */
+/* DRIVE: left, right (i16), ms (u16), in that order, after the request header; DRIVE_REPLY: no body.
+ * GOTO_STEP: x, y, tolerance (u16), laid out alike. */
 #define OFF_DR_FIELDS OFF_REQ_VALUE
 #define DR_FIELDS 3u
+/* GOTO_REPLY */
+#define OFF_GR_STATUS (OFF_REPLY_BODY + 0u)
+#define OFF_GR_MS     (OFF_REPLY_BODY + 1u)
 
 _Static_assert(RADIO_LEN_DRIVE == OFF_DR_FIELDS + 2u * DR_FIELDS + RADIO_TAG_LEN, "layout");
 _Static_assert(sizeof(radio_drive_t) == 2u * DR_FIELDS, "radio_drive_t: three 16-bit fields, no padding");
+_Static_assert(RADIO_LEN_GOTO_STEP == RADIO_LEN_DRIVE && sizeof(radio_goto_t) == sizeof(radio_drive_t),
+               "GOTO_STEP's body is laid out as DRIVE's: three 16-bit fields");
+_Static_assert(RADIO_LEN_GOTO_REPLY == OFF_GR_MS + 2u + RADIO_TAG_LEN, "layout");
 _Static_assert(RADIO_LEN_SAMPLE_REPLY == OFF_SR_RESET + 1u + RADIO_TAG_LEN, "layout");
 _Static_assert(RADIO_LEN_CAL_REPLY == OFF_CR_RESET + 1u + RADIO_TAG_LEN, "layout");
 _Static_assert(RADIO_LEN_SAMPLE_REPLY <= RADIO_MAX_MESSAGE && RADIO_LEN_CAL_REPLY <= RADIO_MAX_MESSAGE,
@@ -50,6 +57,9 @@ _Static_assert(RADIO_LEN_SAMPLE_REPLY <= RADIO_MAX_MESSAGE && RADIO_LEN_CAL_REPL
 _Static_assert(RADIO_LEN_POINTS <= RADIO_MAX_MESSAGE && RADIO_LEN_ESTIMATE_REPLY <= RADIO_MAX_MESSAGE,
                "a message must fit one nRF24L01+ payload (32 bytes)");
 _Static_assert(sizeof(float) == 4u, "ESTIMATE_REPLY's numbers are IEEE binary32");
+/* The reply parser copies the levels' and the floats' bytes as they are: the wire's order is the AVR's
+ * (and the host's that runs the unit tests). */
+_Static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the radio's fields are little-endian, as this CPU");
 _Static_assert(offsetof(radio_estimate_reply_t, residual) - offsetof(radio_estimate_reply_t, x)
                    == 4u * (RADIO_ESTIMATE_FLOATS - 1u),
                "ESTIMATE_REPLY's floats are consecutive in radio_estimate_reply_t");
@@ -66,23 +76,23 @@ static uint16_t get_u16(const uint8_t *p)
     return (uint16_t)(p[0] | (uint16_t)((uint16_t)p[1] << BITS_PER_BYTE));
 }
 
+/* Each type's length, by its number: requests 1..RADIO_TYPES, their replies the same with
+ * RADIO_REPLY_BIT set (every request has its reply type, and no other reply exists). */
+#define RADIO_TYPES 7u
+static const uint8_t lengths[2][RADIO_TYPES] PROGMEM = {
+    { RADIO_LEN_SAMPLE_REQUEST, RADIO_LEN_CALIBRATE, RADIO_LEN_DRIVE, RADIO_LEN_POINTS, RADIO_LEN_POINTS,
+      RADIO_LEN_ESTIMATE, RADIO_LEN_GOTO_STEP },
+    { RADIO_LEN_SAMPLE_REPLY, RADIO_LEN_CAL_REPLY, RADIO_LEN_EPOCH_REPLY, RADIO_LEN_DRIVE_REPLY,
+      RADIO_LEN_POINTS_REPLY, RADIO_LEN_ESTIMATE_REPLY, RADIO_LEN_GOTO_REPLY },
+};
+_Static_assert(RADIO_MSG_GOTO_STEP == RADIO_TYPES && RADIO_MSG_GOTO_REPLY == (RADIO_REPLY_BIT | RADIO_TYPES)
+                   && RADIO_MSG_EPOCH_REPLY == (RADIO_REPLY_BIT | 3u) && RADIO_MSG_DRIVE_REPLY == (RADIO_REPLY_BIT | 4u),
+               "the length table's order is the types' numbers");
+
 static uint8_t length_of(uint8_t type)
 {
-    switch (type) {
-    case RADIO_MSG_SAMPLE_REQUEST: return RADIO_LEN_SAMPLE_REQUEST;
-    case RADIO_MSG_CALIBRATE: return RADIO_LEN_CALIBRATE;
-    case RADIO_MSG_DRIVE: return RADIO_LEN_DRIVE;
-    case RADIO_MSG_SAMPLE_REPLY: return RADIO_LEN_SAMPLE_REPLY;
-    case RADIO_MSG_CAL_REPLY: return RADIO_LEN_CAL_REPLY;
-    case RADIO_MSG_EPOCH_REPLY: return RADIO_LEN_EPOCH_REPLY;
-    case RADIO_MSG_DRIVE_REPLY: return RADIO_LEN_DRIVE_REPLY;
-    case RADIO_MSG_POINTS_LOW:
-    case RADIO_MSG_POINTS_HIGH: return RADIO_LEN_POINTS;
-    case RADIO_MSG_ESTIMATE: return RADIO_LEN_ESTIMATE;
-    case RADIO_MSG_POINTS_REPLY: return RADIO_LEN_POINTS_REPLY;
-    case RADIO_MSG_ESTIMATE_REPLY: return RADIO_LEN_ESTIMATE_REPLY;
-    default: return 0;
-    }
+    uint8_t n = (uint8_t)(type & (uint8_t)~RADIO_REPLY_BIT);
+    return n >= 1u && n <= RADIO_TYPES ? pgm_read_byte(&lengths[type >> 7][n - 1u]) : 0u;
 }
 
 static bool is_request(uint8_t type)
@@ -123,20 +133,11 @@ static uint8_t sensor_mask(uint8_t sensors)
 }
 
 
-static bool body_valid(const radio_msg_t *msg)
+/* A reply's body: every field in its range (requests' bodies are any values: the robot clamps DRIVE's
+ * and judges the points, estimators and targets itself, robot/pose.h, robot/goto.h). */
+static bool reply_valid(const radio_msg_t *msg)
 {
     switch (msg->type) {
-    case RADIO_MSG_SAMPLE_REQUEST: /* requests: any value */
-    case RADIO_MSG_CALIBRATE:
-    case RADIO_MSG_DRIVE: /* any offset and time: the robot clamps */
-    case RADIO_MSG_POINTS_LOW: /* the robot judges points and estimators (robot/pose.h) */
-    case RADIO_MSG_POINTS_HIGH:
-    case RADIO_MSG_ESTIMATE:
-    case RADIO_MSG_EPOCH_REPLY:
-    case RADIO_MSG_DRIVE_REPLY:
-    case RADIO_MSG_POINTS_REPLY:
-    case RADIO_MSG_ESTIMATE_REPLY: /* the scanner judges the status (scanner/radio.c) */
-        return true;
     case RADIO_MSG_SAMPLE_REPLY: {
         const radio_sample_reply_t *r = &msg->u.sample_reply;
         return sensors_valid(r->sensors) && !(r->cal & (uint8_t)~RADIO_CAL_KNOWN)
@@ -148,8 +149,11 @@ static bool body_valid(const radio_msg_t *msg)
         return sensors_valid(r->sensors) && !(r->cal & (uint8_t)~RADIO_CAL_KNOWN)
                && !(r->reset & (uint8_t)~RADIO_RESET_KNOWN) && levels_valid(r->dark, r->sensors);
     }
-    default:
-        return false;
+    case RADIO_MSG_GOTO_REPLY:
+        return msg->u.goto_reply.status < RADIO_GOTO_STATUS_COUNT;
+    default: /* EPOCH_REPLY, DRIVE_REPLY, POINTS_REPLY; ESTIMATE_REPLY: the scanner judges its status
+              * (scanner/radio.c) */
+        return true;
     }
 }
 
@@ -171,8 +175,9 @@ uint8_t radio_proto_encode_request(siphash_key_fn key, const radio_request_t *re
     put_u16(&buf[RADIO_OFF_SEQ], req->seq);
     put_u16(&buf[RADIO_OFF_EPOCH], req->epoch);
     uint8_t len = length_of(req->type);
-    /* The body's words: POINTS' eight, DRIVE's three (left, right, ms; a signed and an unsigned type
-     * of one size may alias, C11 §6.5 p7), the other requests' one value the union's first word. */
+    /* The body's words: POINTS' eight, DRIVE's and GOTO_STEP's three (left, right, ms; x, y,
+     * tolerance; a signed and an unsigned type of one size may alias, C11 §6.5 p7), the other requests'
+     * one value the union's first word. */
     const uint16_t *words = (req->type == RADIO_MSG_POINTS_LOW || req->type == RADIO_MSG_POINTS_HIGH)
                                 ? req->points->word
                                 : (const uint16_t *)&req->drive;
@@ -184,7 +189,7 @@ uint8_t radio_proto_encode_request(siphash_key_fn key, const radio_request_t *re
 uint8_t radio_proto_encode(siphash_key_fn key, const radio_msg_t *msg, uint8_t *buf)
 {
     uint8_t len = length_of(msg->type);
-    if (len == 0 || is_request(msg->type) || !body_valid(msg))
+    if (len == 0 || is_request(msg->type) || !reply_valid(msg))
         return 0;
 
     memset(buf, 0, len);
@@ -223,6 +228,10 @@ uint8_t radio_proto_encode(siphash_key_fn key, const radio_msg_t *msg, uint8_t *
         memcpy(&buf[OFF_EST_FLOATS], &r->x, 4u * RADIO_ESTIMATE_FLOATS); /* both ends little-endian */
         break;
     }
+    case RADIO_MSG_GOTO_REPLY:
+        buf[OFF_GR_STATUS] = msg->u.goto_reply.status;
+        put_u16(&buf[OFF_GR_MS], msg->u.goto_reply.ms);
+        break;
     default: /* RADIO_MSG_DRIVE_REPLY, RADIO_MSG_POINTS_REPLY: no body */
         break;
     }
@@ -245,23 +254,28 @@ radio_result_t radio_proto_check(siphash_key_fn key, const uint8_t *buf, uint8_t
     return diff ? RADIO_ERR_TAG : RADIO_OK;
 }
 
-radio_result_t radio_proto_parse(const uint8_t *buf, uint8_t len, radio_msg_t *msg)
+/* The header of a payload to parse as a request (reply false) or a reply (true); RADIO_OK if the
+ * version, the type (of that direction) and its length are right. */
+static radio_result_t parse_header(const uint8_t *buf, uint8_t len, radio_msg_t *msg, bool reply)
 {
     memset(msg, 0, sizeof *msg);
     msg->type = buf[RADIO_OFF_TYPE];
     if (buf[RADIO_OFF_VERSION] != RADIO_PROTO_VERSION)
         return RADIO_ERR_VERSION;
     uint8_t expected = length_of(msg->type);
-    if (expected == 0)
+    if (expected == 0 || is_request(msg->type) == reply)
         return RADIO_ERR_TYPE;
-    if (len != expected)
-        return RADIO_ERR_LENGTH;
-    if (is_request(msg->type)) {
-        msg->session = get_u16(&buf[RADIO_OFF_SESSION]);
-        msg->seq = get_u16(&buf[RADIO_OFF_SEQ]);
-        msg->epoch = get_u16(&buf[RADIO_OFF_EPOCH]);
-    }
+    return len == expected ? RADIO_OK : RADIO_ERR_LENGTH;
+}
 
+radio_result_t radio_proto_parse_request(const uint8_t *buf, uint8_t len, radio_msg_t *msg)
+{
+    radio_result_t r = parse_header(buf, len, msg, false);
+    if (r != RADIO_OK)
+        return r;
+    msg->session = get_u16(&buf[RADIO_OFF_SESSION]);
+    msg->seq = get_u16(&buf[RADIO_OFF_SEQ]);
+    msg->epoch = get_u16(&buf[RADIO_OFF_EPOCH]);
     switch (msg->type) {
     case RADIO_MSG_SAMPLE_REQUEST:
         msg->u.sample_request.frame = get_u16(&buf[OFF_REQ_VALUE]);
@@ -269,28 +283,8 @@ radio_result_t radio_proto_parse(const uint8_t *buf, uint8_t len, radio_msg_t *m
     case RADIO_MSG_CALIBRATE:
         msg->u.calibrate.step = get_u16(&buf[OFF_REQ_VALUE]);
         break;
-    case RADIO_MSG_SAMPLE_REPLY: {
-        radio_sample_reply_t *r = &msg->u.sample_reply;
-        r->frame = get_u16(&buf[OFF_SR_FRAME]);
-        r->cal = buf[OFF_SR_CAL];
-        r->sensors = buf[OFF_SR_SENSORS];
-        r->lit = buf[OFF_SR_LIT];
-        for (uint8_t k = 0; k < RADIO_MAX_SENSORS; k++)
-            r->raw[k] = get_u16(&buf[OFF_SR_RAW + 2u * k]);
-        r->reset = buf[OFF_SR_RESET];
-        break;
-    }
-    case RADIO_MSG_CAL_REPLY: {
-        radio_cal_reply_t *r = &msg->u.cal_reply;
-        r->cal = buf[OFF_CR_CAL];
-        r->sensors = buf[OFF_CR_SENSORS];
-        r->step = get_u16(&buf[OFF_CR_STEP]);
-        for (uint8_t k = 0; k < RADIO_MAX_SENSORS; k++)
-            r->dark[k] = get_u16(&buf[OFF_CR_DARK + 2u * k]);
-        r->reset = buf[OFF_CR_RESET];
-        break;
-    }
     case RADIO_MSG_DRIVE:
+    case RADIO_MSG_GOTO_STEP: /* radio_goto_t is laid out as radio_drive_t, at the union's start */
         for (uint8_t k = 0; k < DR_FIELDS; k++)
             ((uint16_t *)&msg->u.drive)[k] = get_u16(&buf[OFF_DR_FIELDS + 2u * k]);
         break;
@@ -299,10 +293,39 @@ radio_result_t radio_proto_parse(const uint8_t *buf, uint8_t len, radio_msg_t *m
         for (uint8_t k = 0; k < RADIO_POINTS_WORDS; k++)
             msg->u.points.word[k] = get_u16(&buf[OFF_REQ_VALUE + 2u * k]);
         break;
-    case RADIO_MSG_ESTIMATE:
+    default: /* RADIO_MSG_ESTIMATE */
         msg->u.estimate.estimator = buf[OFF_REQ_VALUE];
         msg->u.estimate.valid = buf[OFF_REQ_VALUE + 1u];
         break;
+    }
+    return RADIO_OK;
+}
+
+radio_result_t radio_proto_parse_reply(const uint8_t *buf, uint8_t len, radio_msg_t *msg)
+{
+    radio_result_t res = parse_header(buf, len, msg, true);
+    if (res != RADIO_OK)
+        return res;
+    switch (msg->type) {
+    case RADIO_MSG_SAMPLE_REPLY: {
+        radio_sample_reply_t *r = &msg->u.sample_reply;
+        r->frame = get_u16(&buf[OFF_SR_FRAME]);
+        r->cal = buf[OFF_SR_CAL];
+        r->sensors = buf[OFF_SR_SENSORS];
+        r->lit = buf[OFF_SR_LIT];
+        memcpy(r->raw, &buf[OFF_SR_RAW], sizeof r->raw); /* both ends little-endian (below) */
+        r->reset = buf[OFF_SR_RESET];
+        break;
+    }
+    case RADIO_MSG_CAL_REPLY: {
+        radio_cal_reply_t *r = &msg->u.cal_reply;
+        r->cal = buf[OFF_CR_CAL];
+        r->sensors = buf[OFF_CR_SENSORS];
+        r->step = get_u16(&buf[OFF_CR_STEP]);
+        memcpy(r->dark, &buf[OFF_CR_DARK], sizeof r->dark);
+        r->reset = buf[OFF_CR_RESET];
+        break;
+    }
     case RADIO_MSG_ESTIMATE_REPLY: {
         radio_estimate_reply_t *r = &msg->u.estimate_reply;
         r->status = (uint8_t)(buf[OFF_EST_STATUS] & (uint8_t)~RADIO_ESTIMATE_HAS_HEADING);
@@ -311,13 +334,17 @@ radio_result_t radio_proto_parse(const uint8_t *buf, uint8_t len, radio_msg_t *m
         memcpy(&r->x, &buf[OFF_EST_FLOATS], 4u * RADIO_ESTIMATE_FLOATS);
         break;
     }
+    case RADIO_MSG_GOTO_REPLY:
+        msg->u.goto_reply.status = buf[OFF_GR_STATUS];
+        msg->u.goto_reply.ms = get_u16(&buf[OFF_GR_MS]);
+        break;
     case RADIO_MSG_EPOCH_REPLY:
         msg->epoch = get_u16(&buf[OFF_ER_EPOCH]);
         break;
     default: /* RADIO_MSG_DRIVE_REPLY, RADIO_MSG_POINTS_REPLY: no body */
         break;
     }
-    return body_valid(msg) ? RADIO_OK : RADIO_ERR_FIELD;
+    return reply_valid(msg) ? RADIO_OK : RADIO_ERR_FIELD;
 }
 
 /* a is ahead of b by 1 .. 2^15 - 1, modulo 2^16 (RFC 1982 serial-number arithmetic). */

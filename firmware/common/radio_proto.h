@@ -54,12 +54,14 @@ typedef enum {
     RADIO_MSG_POINTS_LOW = 0x04,     /* scanner -> robot: the search's points of LDRs 0..3 */
     RADIO_MSG_POINTS_HIGH = 0x05,    /* scanner -> robot: ... of LDRs 4..7 */
     RADIO_MSG_ESTIMATE = 0x06,       /* scanner -> robot: estimate the pose from the points held */
+    RADIO_MSG_GOTO_STEP = 0x07,      /* scanner -> robot: drive one leg toward a point of the floor */
     RADIO_MSG_SAMPLE_REPLY = 0x81,   /* robot -> scanner */
     RADIO_MSG_CAL_REPLY = 0x82,      /* robot -> scanner */
     RADIO_MSG_EPOCH_REPLY = 0x83,    /* robot -> scanner: the request was for another epoch; mine is */
     RADIO_MSG_DRIVE_REPLY = 0x84,    /* robot -> scanner: taken (no body; the tag says which request) */
     RADIO_MSG_POINTS_REPLY = 0x85,   /* robot -> scanner: points held (no body) */
     RADIO_MSG_ESTIMATE_REPLY = 0x86, /* robot -> scanner: the estimate */
+    RADIO_MSG_GOTO_REPLY = 0x87,     /* robot -> scanner: the leg's time, or arrived, or no pose */
 } radio_msg_type_t;
 #define RADIO_REPLY_BIT 0x80u /* set in every reply's type, clear in every request's */
 
@@ -75,6 +77,8 @@ typedef enum {
 #define RADIO_LEN_ESTIMATE       (RADIO_REQUEST_HEADER_LEN + 2u + RADIO_TAG_LEN)                     /* 18 */
 #define RADIO_LEN_POINTS_REPLY   (RADIO_REPLY_HEADER_LEN + RADIO_TAG_LEN)                            /* 10 */
 #define RADIO_LEN_ESTIMATE_REPLY (RADIO_REPLY_HEADER_LEN + 2u + 4u * RADIO_ESTIMATE_FLOATS + RADIO_TAG_LEN) /* 32 */
+#define RADIO_LEN_GOTO_STEP      (RADIO_REQUEST_HEADER_LEN + 6u + RADIO_TAG_LEN)                     /* 22 */
+#define RADIO_LEN_GOTO_REPLY     (RADIO_REPLY_HEADER_LEN + 3u + RADIO_TAG_LEN)                       /* 13 */
 /* POINTS: the estimator's input, exact (docs/radio-protocol.md "Points"). An LDR's point is the
  * centroid of the n LEDs it stands for, (sum_col / n, sum_row / n) in pitches; the LED rule sends its
  * one LED as n = 1. Two words per LDR: word 0 = sum_col | ((n - 1) & 0xF) << 12, word 1 = sum_row |
@@ -95,6 +99,13 @@ typedef enum {
  * residual as IEEE binary32 (both AVRs' float; estimate.h's est_result_t, bit for bit). */
 #define RADIO_ESTIMATE_FLOATS      5u
 #define RADIO_ESTIMATE_HAS_HEADING 0x80u
+
+/* GOTO_STEP's coordinates: thousandths of a pitch (x along the columns, y along the rows, from LED
+ * (0, 0), as LOC reports them). GOTO_REPLY's status: */
+#define RADIO_GOTO_DRIVING 0u /* a leg started: the robot is at rest again `ms` from now */
+#define RADIO_GOTO_ARRIVED 1u /* the last estimate is within the tolerance of the target: no leg */
+#define RADIO_GOTO_NO_POSE 2u /* no estimate with a heading since the robot last moved or reset: no leg */
+#define RADIO_GOTO_STATUS_COUNT 3u
 
 /* The context a reply's tag covers: its request's session and sequence. */
 #define RADIO_CONTEXT_LEN 4u
@@ -143,6 +154,19 @@ typedef struct {
     uint16_t ms;      /* how long to drive; 0 = stop now */
 } radio_drive_t;
 
+/* GOTO_STEP: the target and how near is near enough, thousandths of a pitch (three words, laid out
+ * as DRIVE's: the request encoder and the parser treat both bodies alike). */
+typedef struct {
+    uint16_t x_milli;
+    uint16_t y_milli;
+    uint16_t tolerance_milli;
+} radio_goto_t;
+
+typedef struct {
+    uint8_t status; /* RADIO_GOTO_* */
+    uint16_t ms;    /* DRIVING: from the reply until the wheels are at rest (robot/goto.h); else 0 */
+} radio_goto_reply_t;
+
 typedef struct {
     uint16_t word[RADIO_POINTS_WORDS]; /* four LDRs' points, as RADIO_POINTS_* says */
 } radio_points_t;
@@ -173,6 +197,8 @@ typedef struct {
         radio_points_t points;
         radio_estimate_t estimate;
         radio_estimate_reply_t estimate_reply;
+        radio_goto_t go;
+        radio_goto_reply_t goto_reply;
     } u;
 } radio_msg_t;
 
@@ -186,7 +212,7 @@ typedef enum {
 } radio_result_t;
 
 /* A request as the scanner builds it: SAMPLE_REQUEST's value is the frame, CALIBRATE's the step,
- * ESTIMATE's the estimator | valid << 8; DRIVE's body is `drive`, POINTS_*'s the words `points`
+ * ESTIMATE's the estimator | valid << 8; DRIVE's body is `drive`, GOTO_STEP's `go`, POINTS_*'s the words `points`
  * points at (the caller's: a request on the stack stays small on the exchange's deep path). */
 typedef struct {
     uint8_t type;
@@ -196,6 +222,7 @@ typedef struct {
     union {
         uint16_t value;
         radio_drive_t drive;
+        radio_goto_t go;
         const radio_points_t *points;
     };
 } radio_request_t;
@@ -206,7 +233,7 @@ uint8_t radio_proto_encode_request(siphash_key_fn key, const radio_request_t *re
 
 /* A reply's wire form in buf, tagged under key; its tag covers msg->session and msg->seq (its
  * request's), which are not sent. Returns its length, or 0 if msg is not an encodable reply (a
- * request type, unknown type, field out of range). */
+ * request type, unknown type, field out of range). (The robot's only encoder.) */
 uint8_t radio_proto_encode(siphash_key_fn key, const radio_msg_t *msg, uint8_t *buf);
 
 /* Is a received payload authentic: a length a message can have and a tag that checks under key?
@@ -215,9 +242,12 @@ uint8_t radio_proto_encode(siphash_key_fn key, const radio_msg_t *msg, uint8_t *
 radio_result_t radio_proto_check(siphash_key_fn key, const uint8_t *buf, uint8_t len, uint16_t session,
                                  uint16_t seq);
 
-/* Parse a payload that radio_proto_check passed. On RADIO_OK every field of *msg is valid; a reply's
- * session and seq are not on the air (the caller knows them: the ones it checked under). */
-radio_result_t radio_proto_parse(const uint8_t *buf, uint8_t len, radio_msg_t *msg);
+/* Parse a payload that radio_proto_check passed. On RADIO_OK every field of *msg is valid. Each role
+ * parses only what it receives, so neither links the other's half (docs/flash-budget.md): the robot
+ * requests (a reply type is RADIO_ERR_TYPE), the scanner replies (a request type is RADIO_ERR_TYPE;
+ * a reply's session and seq are not on the air: the caller knows them, the ones it checked under). */
+radio_result_t radio_proto_parse_request(const uint8_t *buf, uint8_t len, radio_msg_t *msg);
+radio_result_t radio_proto_parse_reply(const uint8_t *buf, uint8_t len, radio_msg_t *msg);
 
 /* True if (session, seq) comes after (last_session, last_seq): a different session counts if it is
  * ahead of the last one, the same session if seq is ahead of the last seq; "ahead" is by 1 .. 2^15 - 1

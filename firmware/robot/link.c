@@ -2,6 +2,7 @@
 #include "link.h"
 
 #include "board.h"
+#include "goto.h"
 #include "ldr.h"
 #include "nrf24.h"
 #include "pairing.h"
@@ -93,7 +94,11 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
     } else if (request->type == RADIO_MSG_DRIVE) {
         radio_drive_t d = request->u.drive;
         servo_drive(&d.left_us, &d.right_us, d.ms);
+        pose_forget(); /* it moves: the estimate held is not where it will be */
         reply->type = RADIO_MSG_DRIVE_REPLY;
+    } else if (request->type == RADIO_MSG_GOTO_STEP) {
+        goto_step(&request->u.go, &reply->u.goto_reply);
+        reply->type = RADIO_MSG_GOTO_REPLY;
     } else { /* RADIO_MSG_CALIBRATE */
         radio_cal_reply_t *r = &reply->u.cal_reply;
         ldr_calibrate(request->u.calibrate.step);
@@ -116,7 +121,7 @@ static bool handle(const uint8_t *buf, uint8_t len, uint8_t pipe)
         return true;
     }
     if (pipe != NRF24_PIPE_OWN || radio_proto_check(pairing_key_byte, buf, len, 0, 0) != RADIO_OK
-        || radio_proto_parse(buf, len, &request) != RADIO_OK || (request.type & RADIO_REPLY_BIT)) {
+        || radio_proto_parse_request(buf, len, &request) != RADIO_OK) {
         link_stats.rejected++;
         return true;
     }

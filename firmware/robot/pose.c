@@ -70,7 +70,22 @@ static est_status_t run(const radio_estimate_t *request, est_result_t *fix)
     }
 }
 
+static est_result_t last;
+static bool last_valid;
+
 void pose_estimate(const radio_estimate_t *request, est_result_t *out)
 {
     out->status = (uint8_t)run(request, out);
+    last = *out;
+    last_valid = out->status == EST_OK && out->has_heading;
+}
+
+const est_result_t *pose_last(void)
+{
+    return last_valid ? &last : NULL;
+}
+
+void pose_forget(void)
+{
+    last_valid = false;
 }

@@ -36,6 +36,8 @@ static volatile servo_phase_t phase;
 static volatile bool running;
 static volatile uint16_t left_ticks, right_ticks; /* the pulse widths, read at each pulse's start */
 static volatile uint16_t frames_left;             /* pulses still to send (the drive's time) */
+static volatile uint16_t then_left, then_right;   /* the second segment's widths, ticks ... */
+static volatile uint16_t then_frames;             /* ... and frames, taken when frames_left ends */
 static volatile uint8_t silence_left;             /* frame starts left before the silence stop */
 static volatile bool next_frame;                  /* the next frame start sends pulses */
 static uint16_t frame_start;
@@ -63,6 +65,13 @@ ISR(TIMER1_COMPA_vect)
         gpio_low(BOARD_PIN_SERVO_RIGHT);
         OCR1A = (uint16_t)(frame_start + SERVO_FRAME_TICKS);
         phase = PHASE_FRAME;
+        if (frames_left == 0 && then_frames != 0) { /* the first segment's last pulse is out */
+            left_ticks = then_left;
+            right_ticks = then_right;
+            frames_left = then_frames;
+            then_frames = 0;
+            next_frame = silence_left != 0;
+        }
     } else if (next_frame) {
         gpio_high(BOARD_PIN_SERVO_LEFT);
         frame_start = OCR1A;
@@ -100,10 +109,35 @@ void servo_drive(int16_t *left_us, int16_t *right_us, uint16_t ms)
     *left_us = clamp_offset(*left_us);
     *right_us = clamp_offset(*right_us);
     /* Whole frames, rounded up: ms * 1000 / frame, in 32 bits. */
-    uint16_t frames = (uint16_t)(((uint32_t)ms * 1000UL + BOARD_DRIVE_FRAME_US - 1UL) / BOARD_DRIVE_FRAME_US);
+    servo_segment_t seg = { *left_us, *right_us,
+                            (uint16_t)(((uint32_t)ms * 1000UL + BOARD_DRIVE_FRAME_US - 1UL) / BOARD_DRIVE_FRAME_US) };
+    servo_segment_t none = { 0, 0, 0 };
+    servo_run(&seg, &none);
+}
+
+static uint16_t left_width(const servo_segment_t *seg)
+{
+    return (uint16_t)(SERVO_NEUTRAL_TICKS + seg->left_us * (int16_t)SERVO_TICKS_PER_US);
+}
+
+static uint16_t right_width(const servo_segment_t *seg)
+{
+    return (uint16_t)(SERVO_NEUTRAL_TICKS - seg->right_us * (int16_t)SERVO_TICKS_PER_US); /* mirrored */
+}
+
+void servo_run(const servo_segment_t *first, const servo_segment_t *then)
+{
+    if (first->frames == 0) { /* nothing to turn: the second segment is the whole drive */
+        first = then;
+        then = &(const servo_segment_t){ 0, 0, 0 };
+    }
+    uint16_t frames = first->frames;
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        left_ticks = (uint16_t)(SERVO_NEUTRAL_TICKS + *left_us * (int16_t)SERVO_TICKS_PER_US);
-        right_ticks = (uint16_t)(SERVO_NEUTRAL_TICKS - *right_us * (int16_t)SERVO_TICKS_PER_US); /* mirrored */
+        left_ticks = left_width(first);
+        right_ticks = right_width(first);
+        then_left = left_width(then);
+        then_right = right_width(then);
+        then_frames = then->frames;
         frames_left = frames;
         silence_left = (uint8_t)(SERVO_SILENCE_FRAMES - 1u);
         next_frame = frames != 0;

@@ -7,9 +7,12 @@
  * so "forward" is a pulse below neutral). The compare-match interrupt makes every edge, so a pulse's
  * two edges share the same interrupt latency and its width is exact to the jitter (a few cycles).
  *
+ * A drive may have two segments (a GOTO leg: turn in place, then straight; robot/goto.h): the second's
+ * widths take over at the end of the first's last frame, so the pulses run on without a gap.
+ *
  * The pulse train stops — both pins low, the timer off, the servos unpowered — at the first frame
  * start at which either
- *   - the drive's time is up (DRIVE's ms, rounded up to whole frames), or
+ *   - the drive's time is up (DRIVE's ms, rounded up to whole frames; both segments' frames), or
  *   - nothing has been heard from the scanner for BOARD_DRIVE_SILENCE_TIMEOUT_MS: the robot stops
  *     within (timeout - one frame, timeout] after the last message it accepted (servo_heard).
  * While it runs the MCU may sleep in idle mode only (Timer1 needs the I/O clock; servo_running).
@@ -26,6 +29,18 @@ void servo_init(void);
 /* Drive for ms (0: stop at the next frame start) with these pulse offsets from neutral, µs, forward
  * positive; each is clamped to the servos' full-speed offset, in place. Counts as hearing the scanner. */
 void servo_drive(int16_t *left_us, int16_t *right_us, uint16_t ms);
+
+/* One segment of a drive: pulse offsets from neutral (µs, forward positive, within the full-speed
+ * offset) for a number of whole frames. */
+typedef struct {
+    int16_t left_us;
+    int16_t right_us;
+    uint16_t frames;
+} servo_segment_t;
+
+/* Drive `first`, then `then` (either may have 0 frames; both 0: stop at the next frame start), as
+ * servo_drive does. */
+void servo_run(const servo_segment_t *first, const servo_segment_t *then);
 
 /* The scanner was heard (any accepted request): the silence timer starts again. */
 void servo_heard(void);

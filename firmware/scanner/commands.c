@@ -10,6 +10,7 @@
  *   RADIO, SAMPLE [frame], CAL [settle_ms [step]], PAIR <key>   the radio (scanner/radio_commands.h)
  *   DRIVE left right ms, STOP                        the robot's wheels (scanner/radio_commands.h)
  *   LOC [strategy] [estimator] [TRACE]               one fix (scanner/locate.h)
+ *   GOTO x y [tolerance]                             the robot to a point, closed loop (scanner/goto.h)
  *   REFRESH -> OK REFRESH hz=<refresh rate> phases=<n> phase_us=<phase period> cycles=<CPU cycles
  *              per phase> timer=2 prescaler=<N> top=<OCR2A> refreshes=<refreshes since reset>
  *
@@ -42,6 +43,7 @@
 #include "commands.h"
 #include "display.h"
 #include "frame.h"
+#include "goto.h"
 #include "hostproto.h"
 #include "locate.h"
 #include "radio.h"
@@ -65,10 +67,8 @@ static void cmd_id(hostproto_args_t *args)
     if (!hostproto_args_end(args))
         return;
     hostproto_begin_ok("ID");
-    hostproto_put_lit(" fw=" FW_VERSION " board=" BOARD_REVISION " grid=");
-    hostproto_put_u32(FRAME_ROWS);
-    hostproto_put_char('x');
-    hostproto_put_u32(FRAME_COLS);
+    hostproto_put_lit(" fw=" FW_VERSION " board=" BOARD_REVISION " grid=" HOSTPROTO_STR(BOARD_MATRIX_ROWS) "x"
+                      HOSTPROTO_STR(BOARD_MATRIX_COLS));
 #ifdef LEDLOC_MUTANT /* a test-only image built from firmware/mutants.toml says which it is */
     hostproto_put_lit(" mutant=" LEDLOC_MUTANT);
 #endif
@@ -212,14 +212,12 @@ static void cmd_refresh(hostproto_args_t *args)
     hostproto_begin_ok("REFRESH");
     hostproto_put_lit(" hz=");
     put_tenths(DISPLAY_REFRESH_HZ_X10);
-    hostproto_put_lit(" phases=");
-    hostproto_put_u32(DISPLAY_PHASES);
+    hostproto_put_lit(" phases=" HOSTPROTO_STR(BOARD_MATRIX_DECODER_PHASES));
     hostproto_put_lit(" phase_us=");
     put_tenths(DISPLAY_PHASE_US_X10);
     hostproto_put_lit(" cycles=");
     hostproto_put_u32(DISPLAY_TICK_CYCLES);
-    hostproto_put_lit(" timer=");
-    hostproto_put_u32(DISPLAY_TIMER);
+    hostproto_put_lit(" timer=" HOSTPROTO_STR(DISPLAY_TIMER));
     hostproto_put_lit(" prescaler=");
     hostproto_put_u32(DISPLAY_TIMER_PRESCALER);
     hostproto_put_lit(" top=");
@@ -241,6 +239,7 @@ static const hostproto_command_t commands[] PROGMEM = {
     { "PAIR", radio_cmd_pair },
     { "DRIVE", radio_cmd_drive },
     { "STOP", radio_cmd_stop },
+    { "GOTO", goto_cmd },
 };
 #define COMMAND_COUNT (sizeof commands / sizeof commands[0])
 _Static_assert(COMMAND_COUNT <= UINT8_MAX, "too many commands for the dispatcher");

@@ -422,12 +422,11 @@ static void put_findings(const check_findings_t *f, const est_result_t *fix)
     }
 }
 
-void locate_cmd(hostproto_args_t *args)
+/* One fix by req, answered as LOC answers it (its SNS and FLT lines, then the terminal line), or, as_fix,
+ * with the OK LOC line's fields as an information line "FIX ..." (the robot holds the estimate).
+ * True when there is a fix; false after the terminal ERR. */
+static bool locate_run(const locate_request_t *req, bool as_fix)
 {
-    locate_request_t req;
-    if (!parse(args, &req))
-        return;
-
     locate_cost_t cost = { 0, 0, 0 };
     radio_stopwatch_t sw;
     check_readings_t checks;
@@ -435,14 +434,14 @@ void locate_cmd(hostproto_args_t *args)
     /* A robot new to the scanner is calibrated first, the floor dark and settled (recalibrate.h);
      * not a recovery, so not counted in recal. */
     if (!recalibrate_known() && !recalibrate_robot(&recal))
-        return;
+        return false;
     recal = 0;
     radio_stopwatch_start(&sw);
     check_findings_t findings;
     for (;;) {
-        scan_end_t end = scan(&req, &sw, &cost, &checks);
+        scan_end_t end = scan(req, &sw, &cost, &checks);
         if (end == SCAN_FAILED)
-            return;
+            return false;
         if (end == SCAN_DONE) {
             /* Stray-lit LDRs are known before the fix. Light that rose since calibration (every
              * working LDR sees the dark floor lit), and light on the dark floor that is not provably
@@ -452,40 +451,40 @@ void locate_cmd(hostproto_args_t *args)
                 break;
         }
         if (!recalibrate_robot(&recal))
-            return;
+            return false;
     }
 
     const search_result_t *res = search_result(&search);
-    points_rule_t rule = req.strategy == SEARCH_PAPER ? POINTS_LED : POINTS_CENTROID;
+    points_rule_t rule = req->strategy == SEARCH_PAPER ? POINTS_LED : POINTS_CENTROID;
     radio_points_t points[2];
     est_result_t fix;
     uint8_t valid = points_from_search(res, rule, points);
     radio_outcome_t sent = radio_send_points(points, &cost.retries, &cost.radio_us);
     if (sent != RADIO_DONE) {
         radio_failed(sent);
-        return;
+        return false;
     }
     /* Stray-lit LDRs' points are not used. An LDR blind (or weak) to the lit floor needs the fix
      * to be judged; if the fix used it, fit again without it. */
     valid &= (uint8_t)~check_suspect_sensors(&findings);
-    if (!estimate(req.estimator, valid, points, &fix, &cost))
-        return;
+    if (!estimate(req->estimator, valid, points, &fix, &cost))
+        return false;
     est_status_t status = (est_status_t)fix.status;
     if (status == EST_OK && fix.has_heading) {
         uint8_t unseen = check_judge(&checks, late.check_levels, &fix, &findings);
         if (fix.used & unseen) {
             valid &= (uint8_t)~unseen;
-            if (!estimate(req.estimator, valid, points, &fix, &cost))
-                return;
+            if (!estimate(req->estimator, valid, points, &fix, &cost))
+                return false;
             status = (est_status_t)fix.status;
         }
     }
     uint32_t t_us = radio_stopwatch_us(&sw);
-    bool verified = req.verify && status == EST_OK && fix.has_heading && !findings.ambient
+    bool verified = req->verify && status == EST_OK && fix.has_heading && !findings.ambient
                     && !(findings.stray | findings.unsure);
     /* Blind LDRs are verified too: one that sees a test LED works, and the LEDs around it are dark. */
     if (verified && !verify_leds(&fix, &findings, &sw, &cost))
-        return;
+        return false;
     if (verified)
         findings.blind &= (uint8_t)~verify_seeing(&late.verify);
     uint32_t verify_us = radio_stopwatch_us(&sw) - t_us;
@@ -496,22 +495,27 @@ void locate_cmd(hostproto_args_t *args)
         put_dark_leds(findings.blind);
     if (findings.stray) { /* proven (check.h): whatever else the room's light did */
         hostproto_error_P(PSTR("FAULT"), PSTR("stray-light"));
-        return;
+        return false;
     }
     if (findings.ambient || findings.unsure) {
         hostproto_error_P(PSTR("AMBIENT"),
                           findings.ambient ? PSTR("changed-since-calibration") : PSTR("unsettled"));
-        return;
+        return false;
     }
     if (res->status != SEARCH_DONE) {
         hostproto_error_P(PSTR("NOFIX"), res->status == SEARCH_CAPPED ? PSTR("search-capped") : PSTR("search-error"));
-        return;
+        return false;
     }
     if (status != EST_OK) {
         hostproto_error_P(PSTR("NOFIX"), est_status_reason_P(status));
-        return;
+        return false;
     }
-    hostproto_begin_ok("LOC");
+    if (as_fix) {
+        hostproto_begin();
+        hostproto_put_lit("FIX");
+    } else {
+        hostproto_begin_ok("LOC");
+    }
     hostproto_put_lit(" x=");
     put_fixed(fix.x, LOCATE_MILLI);
     hostproto_put_lit(" y=");
@@ -522,7 +526,7 @@ void locate_cmd(hostproto_args_t *args)
     else
         hostproto_put_char('-');
     hostproto_put_lit(" est=");
-    hostproto_put_str_P((const char *)pgm_read_ptr(&estimator_names[req.estimator]));
+    hostproto_put_str_P((const char *)pgm_read_ptr(&estimator_names[req->estimator]));
     hostproto_put_lit(" res=");
     put_fixed(fix.residual, LOCATE_MILLI);
     hostproto_put_lit(" frames=");
@@ -540,7 +544,7 @@ void locate_cmd(hostproto_args_t *args)
     hostproto_put_lit(" t_us=");
     hostproto_put_u32(t_us);
     hostproto_put_lit(" strat=");
-    hostproto_put_str_P((const char *)pgm_read_ptr(&strategy_names[req.strategy]));
+    hostproto_put_str_P((const char *)pgm_read_ptr(&strategy_names[req->strategy]));
     hostproto_put_lit(" pt=");
     hostproto_put_str_P(rule == POINTS_LED ? PSTR("led") : PSTR("centroid"));
     hostproto_put_lit(" used=");
@@ -564,4 +568,18 @@ void locate_cmd(hostproto_args_t *args)
     hostproto_put_lit(" recal=");
     hostproto_put_u32(recal);
     hostproto_end();
+    return true;
+}
+
+void locate_cmd(hostproto_args_t *args)
+{
+    locate_request_t req;
+    if (parse(args, &req))
+        (void)locate_run(&req, false);
+}
+
+bool locate_fix(void)
+{
+    static const locate_request_t req = { LOCATE_DEFAULT_STRATEGY, LOCATE_DEFAULT_ESTIMATOR, false, false };
+    return locate_run(&req, true);
 }

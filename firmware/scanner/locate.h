@@ -60,6 +60,13 @@
 
 #include "hostproto.h"
 
+#include <stdbool.h>
+
 void locate_cmd(hostproto_args_t *args);
+
+/* One fix as LOC with its defaults makes it (GOTO's, scanner/goto.h): its SNS and FLT lines, then the
+ * OK LOC line's fields as an information line, "FIX x=... recal=<n>", and true (the robot holds the
+ * estimate, robot/pose.h); or the terminal ERR line LOC would send, and false. */
+bool locate_fix(void);
 
 #endif

@@ -104,7 +104,7 @@ static __attribute__((noinline)) radio_result_t parse_in_place(radio_slot_t *slo
 {
     uint8_t copy[RADIO_MAX_MESSAGE];
     memcpy(copy, slot->wire, len);
-    radio_result_t r = radio_proto_parse(copy, len, &slot->msg);
+    radio_result_t r = radio_proto_parse_reply(copy, len, &slot->msg);
     slot->msg.session = session;
     slot->msg.seq = s;
     return r;
@@ -293,11 +293,15 @@ static bool accept_any(const radio_request_t *request, const radio_msg_t *reply)
     return true;
 }
 
-radio_outcome_t radio_drive(int16_t left_us, int16_t right_us, uint16_t ms, uint16_t *retries, uint32_t *t_us)
+radio_outcome_t radio_words(uint8_t type, const uint16_t words[3], radio_goto_reply_t *out, uint16_t *retries,
+                            uint32_t *t_us)
 {
-    radio_request_t request = { .type = RADIO_MSG_DRIVE, .drive = { left_us, right_us, ms } };
+    radio_request_t request = { .type = type };
+    memcpy(&request.drive, words, sizeof request.drive); /* radio_goto_t is laid out alike (radio_proto.h) */
     radio_slot_t slot;
-    return exchange(&request, RADIO_MSG_DRIVE_REPLY, &slot, accept_any, retries, t_us);
+    radio_outcome_t outcome = exchange(&request, (uint8_t)(type | RADIO_REPLY_BIT), &slot, accept_any, retries, t_us);
+    *out = slot.msg.u.goto_reply; /* parsed replies are zeroed first: DRIVE_REPLY's is zeros */
+    return outcome;
 }
 
 /* One exchange's retries and time added to a running total. */

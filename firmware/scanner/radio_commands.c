@@ -42,7 +42,7 @@ static void put_reset(uint8_t reset)
     hostproto_put_hex8(reset);
 }
 
-static void radio_error(radio_outcome_t outcome)
+void radio_cmd_error(radio_outcome_t outcome)
 {
     if (outcome == RADIO_DEAD)
         hostproto_error("RADIO", "dead");
@@ -53,11 +53,11 @@ static void radio_error(radio_outcome_t outcome)
 }
 
 /* Commands that talk to the robot refuse at once without a key: there is nothing they may send. */
-static bool paired_or_error(void)
+bool radio_cmd_paired(void)
 {
     if (radio_paired())
         return true;
-    radio_error(RADIO_UNPAIRED);
+    radio_cmd_error(RADIO_UNPAIRED);
     return false;
 }
 
@@ -83,7 +83,7 @@ void radio_cmd_pair(hostproto_args_t *args)
 
 void radio_cmd_loc(hostproto_args_t *args)
 {
-    if (paired_or_error())
+    if (radio_cmd_paired())
         locate_cmd(args);
 }
 
@@ -100,16 +100,10 @@ void radio_cmd_radio(hostproto_args_t *args)
         hostproto_put_lit(" status=dead reason=");
         hostproto_put_str_P(nrf24_err_name_P(err));
     }
-    hostproto_put_lit(" channel=");
-    hostproto_put_u32(BOARD_RADIO_CHANNEL);
-    hostproto_put_lit(" rate=");
-    hostproto_put_u32(BOARD_RADIO_DATA_RATE_KBPS);
-    hostproto_put_lit(" aw=");
-    hostproto_put_u32(BOARD_RADIO_ADDRESS_WIDTH);
-    hostproto_put_lit(" arc=");
-    hostproto_put_u32(BOARD_RADIO_AUTO_RETRANSMIT_COUNT);
-    hostproto_put_lit(" ard_us=");
-    hostproto_put_u32(BOARD_RADIO_AUTO_RETRANSMIT_DELAY_US);
+    /* The board's settings, decimal literals of the generated header: one string made at compile time. */
+    hostproto_put_lit(" channel=" HOSTPROTO_STR(BOARD_RADIO_CHANNEL) " rate=" HOSTPROTO_STR(BOARD_RADIO_DATA_RATE_KBPS)
+                      " aw=" HOSTPROTO_STR(BOARD_RADIO_ADDRESS_WIDTH) " arc=" HOSTPROTO_STR(BOARD_RADIO_AUTO_RETRANSMIT_COUNT)
+                      " ard_us=" HOSTPROTO_STR(BOARD_RADIO_AUTO_RETRANSMIT_DELAY_US));
     hostproto_put_lit(" session=");
     hostproto_put_u32(radio_session());
     hostproto_put_lit(" exchanges=");
@@ -137,13 +131,13 @@ void radio_cmd_sample(hostproto_args_t *args)
             return;
         }
     }
-    if (!hostproto_args_end(args) || !paired_or_error())
+    if (!hostproto_args_end(args) || !radio_cmd_paired())
         return;
 
     radio_reply_t reply;
     radio_outcome_t outcome = radio_sample((uint16_t)frame, &reply);
     if (outcome != RADIO_DONE) {
-        radio_error(outcome);
+        radio_cmd_error(outcome);
         return;
     }
     hostproto_begin_ok("SAMPLE");
@@ -160,39 +154,22 @@ void radio_cmd_sample(hostproto_args_t *args)
     hostproto_end();
 }
 
-/* An optional unsigned argument: *out unchanged when absent; false after sending ERR ARG. */
-static bool optional_uint(hostproto_args_t *args, uint32_t max, uint32_t *out, bool *present)
-{
-    const char *token = hostproto_next_token(args);
-    *present = token != NULL;
-    if (token == NULL)
-        return true;
-    hostproto_num_t r = hostproto_parse_uint(token, max, out);
-    if (r == HOSTPROTO_NUM_OK)
-        return true;
-    if (r == HOSTPROTO_NUM_BAD)
-        hostproto_error("ARG", "bad-number");
-    else
-        hostproto_error("ARG", "out-of-range");
-    return false;
-}
-
 void radio_cmd_cal(hostproto_args_t *args)
 {
     uint32_t settle_ms = RADIO_CAL_SETTLE_MS;
     uint32_t step = 0;
     bool present;
-    if (!optional_uint(args, RADIO_CAL_SETTLE_MAX_MS, &settle_ms, &present))
+    if (!hostproto_arg_optional_uint(args, RADIO_CAL_SETTLE_MAX_MS, &settle_ms, &present))
         return;
-    if (present && !optional_uint(args, RADIO_CAL_STEP_MAX, &step, &present))
+    if (present && !hostproto_arg_optional_uint(args, RADIO_CAL_STEP_MAX, &step, &present))
         return;
-    if (!hostproto_args_end(args) || !paired_or_error())
+    if (!hostproto_args_end(args) || !radio_cmd_paired())
         return;
 
     radio_cal_t cal;
     radio_outcome_t outcome = recalibrate_dark(settle_ms, (uint16_t)step, &cal);
     if (outcome != RADIO_DONE) {
-        radio_error(outcome);
+        radio_cmd_error(outcome);
         return;
     }
     hostproto_begin_ok("CAL");
@@ -217,9 +194,11 @@ static void drive_send(int16_t left_us, int16_t right_us, uint16_t ms, const cha
 {
     uint16_t retries;
     uint32_t t_us;
-    radio_outcome_t outcome = radio_drive(left_us, right_us, ms, &retries, &t_us);
+    radio_drive_t drive = { left_us, right_us, ms };
+    radio_goto_reply_t none;
+    radio_outcome_t outcome = radio_words(RADIO_MSG_DRIVE, (const uint16_t *)&drive, &none, &retries, &t_us);
     if (outcome != RADIO_DONE) {
-        radio_error(outcome);
+        radio_cmd_error(outcome);
         return;
     }
     hostproto_begin_ok_P(name_P);
@@ -230,15 +209,9 @@ static void drive_send(int16_t left_us, int16_t right_us, uint16_t ms, const cha
 void radio_cmd_drive(hostproto_args_t *args)
 {
     uint32_t v[3]; /* left, right, ms */
-    for (uint8_t i = 0; i < 3; i++) {
-        bool present;
-        if (!optional_uint(args, i < 2 ? DRIVE_WIDTH_MAX_US : UINT16_MAX, &v[i], &present))
+    for (uint8_t i = 0; i < 3; i++)
+        if (!hostproto_arg_uint(args, i < 2 ? DRIVE_WIDTH_MAX_US : UINT16_MAX, &v[i]))
             return;
-        if (!present) {
-            hostproto_error("ARG", "missing-argument");
-            return;
-        }
-    }
     if (hostproto_args_end(args))
         drive_send((int16_t)(v[0] - DRIVE_NEUTRAL_US), (int16_t)(v[1] - DRIVE_NEUTRAL_US), (uint16_t)v[2],
                    PSTR("DRIVE"));

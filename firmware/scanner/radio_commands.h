@@ -51,7 +51,9 @@
 #define LEDLOC_SCANNER_RADIO_COMMANDS_H
 
 #include "hostproto.h"
+#include "radio.h"
 
+#include <stdbool.h>
 #include <stdint.h>
 
 /* Ten time constants of the LDR's darkening (GL5528 class: tau ~30 ms, docs/parts.md). The
@@ -70,6 +72,11 @@ void radio_cmd_pair(hostproto_args_t *args);
 void radio_cmd_loc(hostproto_args_t *args);
 void radio_cmd_drive(hostproto_args_t *args);
 void radio_cmd_stop(hostproto_args_t *args);
+
+/* The terminal ERR RADIO line of an exchange that failed (dead, unpaired, no-reply). */
+void radio_cmd_error(radio_outcome_t outcome);
+/* True when a radio key is stored; else false after ERR RADIO unpaired (nothing may be sent). */
+bool radio_cmd_paired(void);
 
 /* SHOW calls this for every frame it puts on display: the next SAMPLE's default frame number. */
 uint16_t radio_cmd_frame_shown(void);
