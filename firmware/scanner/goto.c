@@ -46,42 +46,54 @@ static __attribute__((noinline)) bool keep_alive(uint16_t ms)
     }
 }
 
-void goto_cmd(hostproto_args_t *args)
+/* The arguments into *target; false after ERR. Its own frame, as step's: neither is on the stack while
+ * GOTO fixes (the scanner's deepest path, scanner/locate.h). */
+static bool parse(hostproto_args_t *args, radio_goto_t *target)
 {
     uint32_t x, y, tolerance = GOTO_TOLERANCE_MILLI;
     bool present;
     if (!hostproto_arg_uint(args, GOTO_X_MAX, &x) || !hostproto_arg_uint(args, GOTO_Y_MAX, &y)
         || !hostproto_arg_optional_uint(args, GOTO_TOLERANCE_MAX_MILLI, &tolerance, &present)
         || !hostproto_args_end(args) || !radio_cmd_paired())
-        return;
-    radio_goto_t target = { (uint16_t)x, (uint16_t)y, (uint16_t)tolerance };
+        return false;
+    *target = (radio_goto_t){ (uint16_t)x, (uint16_t)y, (uint16_t)tolerance };
+    return true;
+}
 
+/* GOTO_STEP; false after ERR RADIO. */
+static bool step(radio_goto_t *target, radio_goto_reply_t *answer)
+{
+    uint16_t retries;
+    uint32_t t_us;
+    radio_outcome_t outcome = radio_words(RADIO_MSG_GOTO_STEP, &target->x_milli, answer, &retries, &t_us);
+    if (outcome != RADIO_DONE)
+        radio_cmd_error(outcome);
+    return outcome == RADIO_DONE;
+}
+
+void goto_cmd(hostproto_args_t *args)
+{
+    radio_goto_t target;
+    if (!parse(args, &target))
+        return;
     for (uint8_t legs = 0;; legs++) {
         if (!locate_fix())
             return;
-        radio_goto_reply_t step = { RADIO_GOTO_NO_POSE, 0 };
-        uint16_t retries;
-        uint32_t t_us;
-        radio_outcome_t outcome = legs == GOTO_LEGS_MAX
-                                      ? RADIO_DONE
-                                      : radio_words(RADIO_MSG_GOTO_STEP, &target.x_milli, &step, &retries, &t_us);
-        if (outcome != RADIO_DONE) {
-            radio_cmd_error(outcome);
+        radio_goto_reply_t answer = { RADIO_GOTO_NO_POSE, 0 };
+        if (legs < GOTO_LEGS_MAX && !step(&target, &answer))
             return;
-        }
-        if (step.status == RADIO_GOTO_ARRIVED) {
+        if (answer.status == RADIO_GOTO_ARRIVED) {
             hostproto_begin_ok("GOTO");
             hostproto_put_lit(" legs=");
             hostproto_put_u32(legs);
-
             hostproto_end();
             return;
         }
-        if (step.status == RADIO_GOTO_NO_POSE) { /* or the legs are used up: no GOTO_STEP was sent */
+        if (answer.status == RADIO_GOTO_NO_POSE) { /* or the legs are used up: no GOTO_STEP was sent */
             hostproto_error_P(PSTR("GOTO"), legs == GOTO_LEGS_MAX ? PSTR("legs-exhausted") : PSTR("no-pose"));
             return;
         }
-        if (!keep_alive(step.ms))
+        if (!keep_alive(answer.ms))
             return;
     }
 }

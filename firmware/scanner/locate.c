@@ -580,6 +580,9 @@ void locate_cmd(hostproto_args_t *args)
 
 bool locate_fix(void)
 {
-    static const locate_request_t req = { LOCATE_DEFAULT_STRATEGY, LOCATE_DEFAULT_ESTIMATOR, false, false };
+    locate_request_t req;
+    char end = '\0';
+    hostproto_args_t none = { &end };
+    (void)parse(&none, &req); /* no arguments: LOC's defaults (no ERR: nothing to refuse) */
     return locate_run(&req, true);
 }
