@@ -18,6 +18,7 @@ from ledloc.emu.bench import Bench
 from ledloc.faults.plan import FaultPlan, RobotAbsent
 from ledloc.host.client import ScannerClient
 from ledloc.host.goto import TOLERANCE_MAX_MILLI, Goto, goto
+from ledloc.host.locate import locate
 from ledloc.runs.bringup import emulated_scanner
 from tests.radio.test_drive import EDGE_US, Pins
 
@@ -78,10 +79,14 @@ def test_the_robot_lost_mid_leg_ends_in_err_and_the_robot_stops(board: Board, fi
     ERR RADIO no-reply, and the robot, hearing nothing, stops within its silence timeout of the last
     request it heard (robot/servo.h) — it does not drive on to the end of its leg."""
     d = board.drive
-    lost_ms = 4800.0  # the first fix (with the new robot's calibration) is over by ~4.3 s; the leg turns ~180 deg
-    plan = FaultPlan(5, (RobotAbsent(at_ms=lost_ms),))
-    with emulated_scanner(board, firmware, seed=plan.seed) as (bench, client):
+    plan_seed = 5
+    with emulated_scanner(board, firmware, seed=plan_seed) as (bench, client):
         bench.light.pose = (8.0, 8.0, 0.0)
+        first = locate(client, board)  # the robot new to the scanner is calibrated here, not in the GOTO
+        assert first.ok and first.scan_us is not None, first.terminal
+        # GOTO's first fix takes as long (the same pose and pipeline); its leg turns ~180 degrees (~2 s)
+        lost_ms = first.scan_us / 1000 + 1000.0
+        plan = FaultPlan(plan_seed, (RobotAbsent(at_ms=lost_ms),))
         pins = Pins(bench, board)
         started_ns = bench.now_ns
         plan.install(bench, board)
