@@ -76,8 +76,8 @@ static uint16_t get_u16(const uint8_t *p)
     return (uint16_t)(p[0] | (uint16_t)((uint16_t)p[1] << BITS_PER_BYTE));
 }
 
-/* Each type's length, by its number: requests 1..RADIO_TYPES, their replies the same with
- * RADIO_REPLY_BIT set (every request has its reply type, and no other reply exists). */
+/* Each type's length, by its number: requests 1..RADIO_TYPES, replies the same numbers with
+ * RADIO_REPLY_BIT set (most are their request's; 0x83 is EPOCH_REPLY, DRIVE's is 0x84). */
 #define RADIO_TYPES 7u
 static const uint8_t lengths[2][RADIO_TYPES] PROGMEM = {
     { RADIO_LEN_SAMPLE_REQUEST, RADIO_LEN_CALIBRATE, RADIO_LEN_DRIVE, RADIO_LEN_POINTS, RADIO_LEN_POINTS,
@@ -86,7 +86,8 @@ static const uint8_t lengths[2][RADIO_TYPES] PROGMEM = {
       RADIO_LEN_POINTS_REPLY, RADIO_LEN_ESTIMATE_REPLY, RADIO_LEN_GOTO_REPLY },
 };
 _Static_assert(RADIO_MSG_GOTO_STEP == RADIO_TYPES && RADIO_MSG_GOTO_REPLY == (RADIO_REPLY_BIT | RADIO_TYPES)
-                   && RADIO_MSG_EPOCH_REPLY == (RADIO_REPLY_BIT | 3u) && RADIO_MSG_DRIVE_REPLY == (RADIO_REPLY_BIT | 4u),
+                   && RADIO_MSG_EPOCH_REPLY == (RADIO_REPLY_BIT | 3u)
+                   && RADIO_MSG_DRIVE_REPLY == (RADIO_REPLY_BIT | 4u),
                "the length table's order is the types' numbers");
 
 static uint8_t length_of(uint8_t type)
@@ -263,7 +264,7 @@ static radio_result_t parse_header(const uint8_t *buf, uint8_t len, radio_msg_t 
     if (buf[RADIO_OFF_VERSION] != RADIO_PROTO_VERSION)
         return RADIO_ERR_VERSION;
     uint8_t expected = length_of(msg->type);
-    if (expected == 0 || is_request(msg->type) == reply)
+    if (expected == 0 || ((msg->type & RADIO_REPLY_BIT) != 0) != reply) /* a type of the other direction */
         return RADIO_ERR_TYPE;
     return len == expected ? RADIO_OK : RADIO_ERR_LENGTH;
 }

@@ -27,7 +27,8 @@
 #define GOTO_FRAMES_PER_MM (GOTO_US_PER_S / GOTO_WHEEL_MM_S / (float)BOARD_DRIVE_FRAME_US)
 /* After the last frame: its pulse held until frame_max, then the lag dies away (goto.h). */
 #define GOTO_REST_MS                                                                                      \
-    ((float)(BOARD_DRIVE_FRAME_MAX_US - BOARD_DRIVE_FRAME_US) / GOTO_MILLI + GOTO_SETTLE_TAUS * (float)BOARD_DRIVE_TAU_MS)
+    ((float)(BOARD_DRIVE_FRAME_MAX_US - BOARD_DRIVE_FRAME_US) / GOTO_MILLI                                 \
+     + GOTO_SETTLE_TAUS * (float)BOARD_DRIVE_TAU_MS)
 _Static_assert(GOTO_OFFSET_US > BOARD_DRIVE_DEAD_BAND_US && GOTO_OFFSET_US <= BOARD_DRIVE_FULL_SPEED_OFFSET_US,
                "GOTO's pulse offset must turn the wheels, within full speed");
 

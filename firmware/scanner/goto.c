@@ -61,11 +61,12 @@ static bool parse(hostproto_args_t *args, radio_goto_t *target)
 }
 
 /* GOTO_STEP; false after ERR RADIO. */
-static bool step(radio_goto_t *target, radio_goto_reply_t *answer)
+static __attribute__((noinline)) bool step(radio_goto_t *target, radio_goto_reply_t *answer)
 {
     uint16_t retries;
     uint32_t t_us;
-    radio_outcome_t outcome = radio_words(RADIO_MSG_GOTO_STEP, &target->x_milli, answer, &retries, &t_us);
+    radio_outcome_t outcome = radio_words(RADIO_MSG_GOTO_STEP, RADIO_MSG_GOTO_REPLY, &target->x_milli, answer,
+                                          &retries, &t_us);
     if (outcome != RADIO_DONE)
         radio_cmd_error(outcome);
     return outcome == RADIO_DONE;

@@ -293,13 +293,13 @@ static bool accept_any(const radio_request_t *request, const radio_msg_t *reply)
     return true;
 }
 
-radio_outcome_t radio_words(uint8_t type, const uint16_t words[3], radio_goto_reply_t *out, uint16_t *retries,
-                            uint32_t *t_us)
+radio_outcome_t radio_words(uint8_t type, uint8_t reply_type, const uint16_t words[3], radio_goto_reply_t *out,
+                            uint16_t *retries, uint32_t *t_us)
 {
     radio_request_t request = { .type = type };
     memcpy(&request.drive, words, sizeof request.drive); /* radio_goto_t is laid out alike (radio_proto.h) */
     radio_slot_t slot;
-    radio_outcome_t outcome = exchange(&request, (uint8_t)(type | RADIO_REPLY_BIT), &slot, accept_any, retries, t_us);
+    radio_outcome_t outcome = exchange(&request, reply_type, &slot, accept_any, retries, t_us);
     *out = slot.msg.u.goto_reply; /* parsed replies are zeroed first: DRIVE_REPLY's is zeros */
     return outcome;
 }

@@ -82,8 +82,8 @@ radio_outcome_t radio_calibrate(uint16_t step, radio_cal_t *cal);
  * docs/radio-protocol.md "DRIVE") and GOTO_STEP (x, y, tolerance: the robot plans and starts one leg
  * toward the target from its last estimate, robot/goto.h). *out: GOTO_REPLY's answer (status, the leg's
  * time until the robot is at rest); zeros for DRIVE_REPLY, which has no body. */
-radio_outcome_t radio_words(uint8_t type, const uint16_t words[3], radio_goto_reply_t *out, uint16_t *retries,
-                            uint32_t *t_us);
+radio_outcome_t radio_words(uint8_t type, uint8_t reply_type, const uint16_t words[3], radio_goto_reply_t *out,
+                            uint16_t *retries, uint32_t *t_us);
 
 /* The estimators run on the robot (robot/pose.h). radio_send_points: POINTS_LOW and POINTS_HIGH
  * (points[0]: LDRs 0..3, points[1]: 4..7), the robot holds them; radio_estimate: ESTIMATE with an

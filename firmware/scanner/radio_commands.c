@@ -102,7 +102,8 @@ void radio_cmd_radio(hostproto_args_t *args)
     }
     /* The board's settings, decimal literals of the generated header: one string made at compile time. */
     hostproto_put_lit(" channel=" HOSTPROTO_STR(BOARD_RADIO_CHANNEL) " rate=" HOSTPROTO_STR(BOARD_RADIO_DATA_RATE_KBPS)
-                      " aw=" HOSTPROTO_STR(BOARD_RADIO_ADDRESS_WIDTH) " arc=" HOSTPROTO_STR(BOARD_RADIO_AUTO_RETRANSMIT_COUNT)
+                      " aw=" HOSTPROTO_STR(BOARD_RADIO_ADDRESS_WIDTH)
+                      " arc=" HOSTPROTO_STR(BOARD_RADIO_AUTO_RETRANSMIT_COUNT)
                       " ard_us=" HOSTPROTO_STR(BOARD_RADIO_AUTO_RETRANSMIT_DELAY_US));
     hostproto_put_lit(" session=");
     hostproto_put_u32(radio_session());
@@ -196,7 +197,8 @@ static void drive_send(int16_t left_us, int16_t right_us, uint16_t ms, const cha
     uint32_t t_us;
     radio_drive_t drive = { left_us, right_us, ms };
     radio_goto_reply_t none;
-    radio_outcome_t outcome = radio_words(RADIO_MSG_DRIVE, (const uint16_t *)&drive, &none, &retries, &t_us);
+    radio_outcome_t outcome = radio_words(RADIO_MSG_DRIVE, RADIO_MSG_DRIVE_REPLY, (const uint16_t *)&drive, &none,
+                                          &retries, &t_us);
     if (outcome != RADIO_DONE) {
         radio_cmd_error(outcome);
         return;
