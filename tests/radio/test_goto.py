@@ -70,7 +70,8 @@ def test_goto_around_a_square_of_six_pitches_closes_within_half_a_pitch(scanner:
     corners = [(11.0, 5.0), (11.0, 11.0), (5.0, 11.0), (5.0, 5.0)]
     for corner in corners:
         reach(scanner, board, bench, corner, 0.2)
-        assert distance(bench.drive.pose, corner) <= 0.2 + FIX_ERROR_PITCH, f"at {bench.drive.pose}, not {corner}"
+        true = bench.drive.pose
+        assert distance(true, corner) <= 0.2 + FIX_ERROR_PITCH, f"at {true}, not {corner}"
     assert distance(bench.drive.pose, start) <= SQUARE_CLOSURE_PITCH
 
 

@@ -60,7 +60,8 @@ def round_budget_s(board: Board, frame_hold_s: float) -> float:
     exchange_s = board.radio.request_attempts * board.radio.reply_timeout_ms / MS_PER_S
     leg_s = LEG_MS_MAX / MS_PER_S
     keepalives = math.ceil(leg_s / (board.drive.silence_timeout_ms / 2 / MS_PER_S))
-    return answer_budget_s(board, DEFAULT_STRATEGY, frame_hold_s) + exchange_s + leg_s + keepalives * exchange_s
+    fix_s = answer_budget_s(board, DEFAULT_STRATEGY, frame_hold_s)
+    return fix_s + exchange_s + leg_s + keepalives * exchange_s
 
 
 def parse_goto(reply: Reply) -> Goto:
