@@ -13,13 +13,18 @@ import math
 
 import pytest
 
+from ledloc.board import firmware as facts
 from ledloc.board.description import Board
+from ledloc.emu import radio_auth as auth
 from ledloc.emu.bench import Bench
+from ledloc.emu.pairing import bench_key
 from ledloc.faults.plan import FaultPlan, RobotAbsent
 from ledloc.host.client import ScannerClient
 from ledloc.host.goto import TOLERANCE_MAX_MILLI, Goto, goto
 from ledloc.host.locate import locate
 from ledloc.runs.bringup import emulated_scanner
+from tests.conftest import radio_timeout_s
+from tests.radio.test_authentication import HEADER_LEN, Forger, genuine_requests, hostile_rig, robot_sent
 from tests.radio.test_drive import EDGE_US, Pins
 
 pytestmark = pytest.mark.emulator_only
@@ -29,6 +34,9 @@ pytestmark = pytest.mark.emulator_only
 # tolerance, so the true pose is within the tolerance plus that fix's error.
 FIX_ERROR_PITCH = 0.25
 SQUARE_CLOSURE_PITCH = 0.5  # issue 15: GOTO around a square of 6 pitches ends within 0.5 pitch of the start
+# GOTO_REPLY: the status is the first byte after the reply header (docs/radio-protocol.md "GOTO_STEP")
+REPLY_HEADER_LEN = facts.define(auth.PROTO_H, "RADIO_REPLY_HEADER_LEN")
+DRIVING, NO_POSE = (facts.define(auth.PROTO_H, f"RADIO_GOTO_{n}") for n in ("DRIVING", "NO_POSE"))
 
 
 def distance(a: tuple[float, ...], b: tuple[float, ...]) -> float:
@@ -123,3 +131,42 @@ def test_bad_arguments_are_refused(scanner: ScannerClient, bench: Bench, board: 
     pose = bench.drive.pose
     assert scanner.command(f"GOTO {words}".strip()).terminal == f"ERR ARG {reason}"
     assert bench.drive.pose == pose
+
+
+def goto_step(bench: Bench, board: Board, forger: Forger, target: tuple[float, float]) -> int:
+    """An authentic GOTO_STEP (the pair's key, numbers newer than the scanner's last request) put on the
+    air, as the scanner's GOTO would send it; the status of the robot's GOTO_REPLY."""
+    latest = genuine_requests(bench)[-1].packet
+    session, seq, _ = auth.request_numbers(latest.payload)
+    header = bytearray(latest.payload[:HEADER_LEN])
+    header[auth.OFF_TYPE] = auth.GOTO_STEP
+    header[auth.OFF_SEQ:auth.OFF_SEQ + 2] = ((seq + 1) & 0xFFFF).to_bytes(2, "little")
+    body = bytes(header) + b"".join(round(v * 1000).to_bytes(2, "little") for v in (*target, 0.1))
+    before = len(bench.air.records())
+    forger.send(latest, auth.seal(bench_key(bench.seed), body), forger.robot_address)
+    bench.run_for(radio_timeout_s(board))
+    replies = [r for r in robot_sent(bench, before) if r.packet.payload[auth.OFF_TYPE] == auth.GOTO_REPLY]
+    # one reply, sent again by the chip up to its retransmit count: no scanner is listening to ACK it
+    assert replies and {r.packet.payload for r in replies} == {replies[0].packet.payload}, "one GOTO_REPLY"
+    return replies[0].packet.payload[REPLY_HEADER_LEN]
+
+
+def test_the_robot_drives_no_leg_without_a_fresh_estimate(board: Board, firmware) -> None:
+    """GOTO_STEP on the robot alone (robot/goto.h): without an estimate it answers no-pose and nothing
+    moves; after a LOC it drives a leg; once that leg has moved it, its estimate is gone, and another
+    GOTO_STEP without a new fix is no-pose again — it never plans a leg from where it was."""
+    with hostile_rig(board, firmware) as (bench, client):
+        bench.drive.set_pose(8.0, 8.0, 0.0)
+        pins = Pins(bench, board)
+        forger = Forger(bench, board, seed=3)
+        client.require("SAMPLE", timeout=radio_timeout_s(board))  # a genuine request to number ours after
+        assert goto_step(bench, board, forger, (11.0, 8.0)) == NO_POSE
+        bench.run_for(0.2)
+        assert not pins.pulses(0) and not pins.pulses(1), "a robot without a pose drove"
+        fix = locate(client, board)
+        assert fix.ok, fix.terminal
+        assert goto_step(bench, board, forger, (11.0, 8.0)) == DRIVING
+        bench.run_for(0.1)
+        assert pins.pulses(0), "the leg did not start"
+        client.require("SAMPLE", timeout=radio_timeout_s(board))
+        assert goto_step(bench, board, forger, (11.0, 8.0)) == NO_POSE, "a second leg from the old fix"
