@@ -8,6 +8,7 @@
 #include "servo.h"
 
 #include <math.h>
+#include <string.h>
 
 #if !defined(BOARD_DRIVE_WHEEL_DIAMETER_MM) || !defined(BOARD_DRIVE_WHEEL_BASE_MM) || !defined(BOARD_DRIVE_NO_LOAD_RPM)
 #error "robot: GOTO needs the board's [robot.drive] wheel_diameter_mm, wheel_base_mm and no_load_rpm"
@@ -32,6 +33,15 @@
 _Static_assert(GOTO_OFFSET_US > BOARD_DRIVE_DEAD_BAND_US && GOTO_OFFSET_US <= BOARD_DRIVE_FULL_SPEED_OFFSET_US,
                "GOTO's pulse offset must turn the wheels, within full speed");
 
+/* The leg being driven: its request and the answer it got (goto.h: a request again for it). */
+static radio_goto_t leg_request;
+static radio_goto_reply_t leg_reply = { RADIO_GOTO_NO_POSE, 0 };
+
+void goto_forget(void)
+{
+    leg_reply.status = RADIO_GOTO_NO_POSE;
+}
+
 /* Whole frames, rounded to the nearest (mm >= 0). */
 static uint16_t frames_for(float mm)
 {
@@ -41,6 +51,11 @@ static uint16_t frames_for(float mm)
 void goto_step(const radio_goto_t *request, radio_goto_reply_t *reply)
 {
     const est_result_t *pose = pose_last();
+    if (!pose && servo_running() && leg_reply.status == RADIO_GOTO_DRIVING
+        && memcmp(request, &leg_request, sizeof leg_request) == 0) {
+        *reply = leg_reply; /* the scanner asks again: its reply was lost; what is left is within this ms */
+        return;
+    }
     reply->ms = 0;
     if (!pose) {
         reply->status = RADIO_GOTO_NO_POSE;
@@ -69,4 +84,6 @@ void goto_step(const radio_goto_t *request, radio_goto_reply_t *reply)
     /* rounded up to whole ms (the cast truncates a positive value) */
     reply->ms = (uint16_t)((float)(turning.frames + straight.frames) * ((float)BOARD_DRIVE_FRAME_US / GOTO_MILLI)
                            + GOTO_REST_MS + 1.0f);
+    leg_request = *request;
+    leg_reply = *reply;
 }

@@ -19,7 +19,10 @@
  * pulse's hold (the servo keeps its last command until frame_max after that pulse began) and
  * GOTO_SETTLE_TAUS lag time constants (what is left to roll then: e^-5 of the speed's lag travel,
  * 0.01 mm). Then the pose held is forgotten (robot/pose.h): the next leg needs a new fix. Without a
- * pose the reply is NO_POSE, and nothing moves.
+ * pose the reply is NO_POSE, and nothing moves — but for the same request again while its leg is still
+ * driven: the scanner did not get the reply (lost on the air) and asked again with a new sequence
+ * number, so it gets the same answer (its ms is at least what is left of the leg). A DRIVE ends that
+ * (goto_forget).
  */
 #ifndef LEDLOC_ROBOT_GOTO_H
 #define LEDLOC_ROBOT_GOTO_H
@@ -37,5 +40,8 @@
 #define GOTO_SETTLE_TAUS 5.0f
 
 void goto_step(const radio_goto_t *request, radio_goto_reply_t *reply);
+
+/* A DRIVE replaces the leg being driven: a GOTO_STEP for it is no longer answered as a repeat. */
+void goto_forget(void);
 
 #endif

@@ -95,6 +95,7 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
         radio_drive_t d = request->u.drive;
         servo_drive(&d.left_us, &d.right_us, d.ms);
         pose_forget(); /* it moves: the estimate held is not where it will be */
+        goto_forget();
         reply->type = RADIO_MSG_DRIVE_REPLY;
     } else if (request->type == RADIO_MSG_GOTO_STEP) {
         goto_step(&request->u.go, &reply->u.goto_reply);

@@ -133,9 +133,11 @@ def test_bad_arguments_are_refused(scanner: ScannerClient, bench: Bench, board: 
     assert bench.drive.pose == pose
 
 
-def goto_step(bench: Bench, board: Board, forger: Forger, target: tuple[float, float]) -> int:
-    """An authentic GOTO_STEP (the pair's key, numbers newer than the scanner's last request) put on the
-    air, as the scanner's GOTO would send it; the status of the robot's GOTO_REPLY."""
+def goto_step(bench: Bench, board: Board, client: ScannerClient, forger: Forger,
+              target: tuple[float, float]) -> bytes:
+    """An authentic GOTO_STEP (the pair's key, numbers just after the scanner's last request) put on
+    the air, as the scanner's GOTO would send it, and a SAMPLE after it (the scanner's next sequence
+    number is then stale: its second attempt is taken); the body of the robot's GOTO_REPLY (status, ms)."""
     latest = genuine_requests(bench)[-1].packet
     session, seq, _ = auth.request_numbers(latest.payload)
     header = bytearray(latest.payload[:HEADER_LEN])
@@ -148,25 +150,33 @@ def goto_step(bench: Bench, board: Board, forger: Forger, target: tuple[float, f
     replies = [r for r in robot_sent(bench, before) if r.packet.payload[auth.OFF_TYPE] == auth.GOTO_REPLY]
     # one reply, sent again by the chip up to its retransmit count: no scanner is listening to ACK it
     assert replies and {r.packet.payload for r in replies} == {replies[0].packet.payload}, "one GOTO_REPLY"
-    return replies[0].packet.payload[REPLY_HEADER_LEN]
+    client.require("SAMPLE", timeout=radio_timeout_s(board))
+    return replies[0].packet.payload[REPLY_HEADER_LEN:-auth.TAG_LEN]
 
 
 def test_the_robot_drives_no_leg_without_a_fresh_estimate(board: Board, firmware) -> None:
     """GOTO_STEP on the robot alone (robot/goto.h): without an estimate it answers no-pose and nothing
-    moves; after a LOC it drives a leg; once that leg has moved it, its estimate is gone, and another
-    GOTO_STEP without a new fix is no-pose again — it never plans a leg from where it was."""
+    moves; after a LOC it drives a leg; the same request again while that leg runs (its reply lost, the
+    scanner asking again) gets the same answer, another target no-pose; and once the leg is over, its
+    estimate is gone: no second leg from where it was."""
     with hostile_rig(board, firmware) as (bench, client):
         bench.drive.set_pose(8.0, 8.0, 0.0)
         pins = Pins(bench, board)
         forger = Forger(bench, board, seed=3)
         client.require("SAMPLE", timeout=radio_timeout_s(board))  # a genuine request to number ours after
-        assert goto_step(bench, board, forger, (11.0, 8.0)) == NO_POSE
+
+        def step(target: tuple[float, float]) -> bytes:
+            return goto_step(bench, board, client, forger, target)
+
+        assert step((11.0, 8.0))[0] == NO_POSE
         bench.run_for(0.2)
         assert not pins.pulses(0) and not pins.pulses(1), "a robot without a pose drove"
         fix = locate(client, board)
         assert fix.ok, fix.terminal
-        assert goto_step(bench, board, forger, (11.0, 8.0)) == DRIVING
-        bench.run_for(0.1)
+        leg = step((11.0, 8.0))
+        assert leg[0] == DRIVING
+        assert step((11.0, 8.0)) == leg, "the same request again: the same leg"
+        assert step((11.0, 9.0))[0] == NO_POSE, "a leg from the old fix"
         assert pins.pulses(0), "the leg did not start"
-        client.require("SAMPLE", timeout=radio_timeout_s(board))
-        assert goto_step(bench, board, forger, (11.0, 8.0)) == NO_POSE, "a second leg from the old fix"
+        bench.run_for(int.from_bytes(leg[1:3], "little") / 1000)
+        assert step((11.0, 8.0))[0] == NO_POSE, "a second leg from the old fix"
