@@ -173,11 +173,21 @@ static double ldr_ambient_at(const ldr_t *p, double t_s)
 	return p->ambient_lux * (1.0 + p->flicker_depth * sin(2.0 * M_PI * p->flicker_hz * t_s));
 }
 
-/* The exact first-order step of LDR k's G over dt_s towards a constant target. */
-static void ldr_step(ldr_t *p, int k, double target, double dt_s)
+/* exp(-dt / tau) of the lag brightening and darkening over dt_s. */
+typedef struct {
+	double rise, decay;
+} ldr_decay_t;
+
+static ldr_decay_t ldr_decay_over(const ldr_t *p, double dt_s)
 {
-	double tau_ms = target > p->g[k] ? p->cfg.tau_rise_ms : p->cfg.tau_decay_ms;
-	p->g[k] = target + (p->g[k] - target) * exp(-dt_s * LDR_MS_PER_S / tau_ms);
+	return (ldr_decay_t){exp(-dt_s * LDR_MS_PER_S / p->cfg.tau_rise_ms),
+	                     exp(-dt_s * LDR_MS_PER_S / p->cfg.tau_decay_ms)};
+}
+
+/* The exact first-order step of LDR k's G towards a constant target, over the time of `over`. */
+static void ldr_step(ldr_t *p, int k, double target, ldr_decay_t over)
+{
+	p->g[k] = target + (p->g[k] - target) * (target > p->g[k] ? over.rise : over.decay);
 }
 
 /* Flicker: sub-steps of at most 1 / (32 f) from t0_s on, each with the light at its midpoint. */
@@ -185,10 +195,11 @@ static void ldr_advance_flicker(ldr_t *p, double t0_s, double dt_s)
 {
 	double steps = ceil(dt_s * p->flicker_hz * LDR_FLICKER_STEPS_PER_PERIOD);
 	double h_s = dt_s / steps;
+	ldr_decay_t over = ldr_decay_over(p, h_s);
 	for (double i = 0; i < steps; i++) {
 		double ambient = ldr_ambient_at(p, t0_s + (i + 0.5) * h_s);
 		for (int k = 0; k < p->cfg.sensors; k++)
-			ldr_step(p, k, conductance_at(p, k, p->led_lux[k] + ambient), h_s);
+			ldr_step(p, k, conductance_at(p, k, p->led_lux[k] + ambient), over);
 	}
 }
 
@@ -207,13 +218,14 @@ static void ldr_advance_moving(ldr_t *p, double t0_s, double dt_s, double speed_
 	if (ldr_flickers(p))
 		steps = fmax(steps, ceil(dt_s * p->flicker_hz * LDR_FLICKER_STEPS_PER_PERIOD));
 	double h_s = dt_s / steps, lux[LDR_MAX_SENSORS], x, y, heading;
+	ldr_decay_t over = ldr_decay_over(p, h_s);
 	for (double i = 0; i < steps; i++) {
 		double mid = t0_s + (i + 0.5) * h_s;
 		p->motion.pose_at(p->motion.ctx, mid, &x, &y, &heading);
 		ldr_lux_at(p, x, y, heading, lux);
 		double ambient = ldr_ambient_at(p, mid);
 		for (int k = 0; k < c->sensors; k++)
-			ldr_step(p, k, conductance_at(p, k, lux[k] + ambient), h_s);
+			ldr_step(p, k, conductance_at(p, k, lux[k] + ambient), over);
 	}
 	p->motion.pose_at(p->motion.ctx, t0_s + dt_s, &p->x_mm, &p->y_mm, &p->heading_deg);
 	p->table_stale = true;
@@ -235,9 +247,11 @@ static void ldr_advance(ldr_t *p)
 		ldr_advance_moving(p, t0_s, dt_s, speed);
 	else if (ldr_flickers(p))
 		ldr_advance_flicker(p, t0_s, dt_s);
-	else
+	else {
+		ldr_decay_t over = ldr_decay_over(p, dt_s);
 		for (int k = 0; k < p->cfg.sensors; k++)
-			ldr_step(p, k, p->g_target[k], dt_s);
+			ldr_step(p, k, p->g_target[k], over);
+	}
 	p->g_cycle = now;
 	if (speed > 0)
 		ldr_resum(p); /* the light and targets of the pose reached */
@@ -248,7 +262,6 @@ static void ldr_advance(ldr_t *p)
  * still the table is rebuilt for the pose it stopped at. */
 static void ldr_resum(ldr_t *p)
 {
-	int leds = p->cfg.rows * p->cfg.cols;
 	if (p->table_stale) {
 		double now_s = (double)p->avr->cycle / (double)p->avr->frequency;
 		if (p->motion.speed_bound && p->motion.speed_bound(p->motion.ctx, now_s, now_s, p->cfg.radius_mm) > 0) {
@@ -261,14 +274,8 @@ static void ldr_resum(ldr_t *p)
 	}
 	for (int k = 0; k < p->cfg.sensors; k++) {
 		double sum = 0.0;
-		for (int i = 0; i < leds; i++) {
-			if (i % LDR_BITS_PER_BYTE == 0 && !p->lit[i / LDR_BITS_PER_BYTE]) {
-				i += LDR_BITS_PER_BYTE - 1; /* nothing lit in this byte */
-				continue;
-			}
-			if (led_is_lit(p->lit, i))
-				sum += p->table[k][i];
-		}
+		for (int j = 0; j < p->lit_count; j++)
+			sum += p->table[k][p->lit_led[j]];
 		p->led_lux[k] = sum;
 		p->g_target[k] = conductance_at(p, k, sum + p->ambient_lux);
 	}
@@ -314,18 +321,11 @@ static void ldr_build_table(ldr_t *p)
 static void ldr_lux_at(const ldr_t *p, double x_mm, double y_mm, double heading_deg, double *lux)
 {
 	const ldr_config_t *c = &p->cfg;
-	int leds = c->rows * c->cols;
 	for (int k = 0; k < c->sensors; k++) {
 		double sx, sy, sum = 0.0;
 		ldr_sensor_at(p, x_mm, y_mm, heading_deg, k, &sx, &sy);
-		for (int i = 0; i < leds; i++) {
-			if (i % LDR_BITS_PER_BYTE == 0 && !p->lit[i / LDR_BITS_PER_BYTE]) {
-				i += LDR_BITS_PER_BYTE - 1; /* nothing lit in this byte */
-				continue;
-			}
-			if (led_is_lit(p->lit, i))
-				sum += ldr_led_lux(p, sx, sy, i);
-		}
+		for (int j = 0; j < p->lit_count; j++)
+			sum += ldr_led_lux(p, sx, sy, p->lit_led[j]);
 		lux[k] = sum;
 	}
 }
@@ -334,9 +334,17 @@ void ldr_set_lit(ldr_t *p, const uint8_t *bitmap)
 {
 	ldr_advance(p);
 	memset(p->lit, 0, sizeof(p->lit));
-	for (int i = 0; i < p->cfg.rows * p->cfg.cols; i++)
-		if (led_is_lit(bitmap, i))
+	p->lit_count = 0;
+	for (int i = 0; i < p->cfg.rows * p->cfg.cols; i++) {
+		if (i % LDR_BITS_PER_BYTE == 0 && !bitmap[i / LDR_BITS_PER_BYTE]) {
+			i += LDR_BITS_PER_BYTE - 1; /* nothing lit in this byte */
+			continue;
+		}
+		if (led_is_lit(bitmap, i)) {
 			p->lit[i / LDR_BITS_PER_BYTE] |= (uint8_t)(1u << (i % LDR_BITS_PER_BYTE));
+			p->lit_led[p->lit_count++] = (uint16_t)i;
+		}
+	}
 	ldr_resum(p);
 }
 

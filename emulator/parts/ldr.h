@@ -119,6 +119,8 @@ typedef struct ldr_t {
 	bool table_stale;                          /* the pose moved on since the table was built */
 	double table[LDR_MAX_SENSORS][LDR_MAX_LEDS]; /* lx at LDR k from LED i alone, for the pose */
 	uint8_t lit[LDR_BITMAP_BYTES];             /* the LEDs lit now (bit i of byte i/8 = LED i) */
+	uint16_t lit_led[LDR_MAX_LEDS];            /* ... as a list, ascending (the sums' order) */
+	int lit_count;
 	double led_lux[LDR_MAX_SENSORS];           /* illuminance from the lit LEDs now (no ambient) */
 	double ambient_lux;                        /* ambient illuminance now */
 	double g_target[LDR_MAX_SENSORS];          /* G(E) for the illuminance now, in S */

@@ -37,7 +37,8 @@ static void record(matrix_t *m)
 {
 	uint8_t lit[MATRIX_BITMAP_BYTES] = {0};
 	uint32_t sinking = m->sink_low & ~m->dead_sinks;
-	for (int i = 0; i < m->leds; i++)
+	/* No column sinking (the decoder off while the latches load) or no anode high: nothing is lit. */
+	for (int i = 0; sinking && m->anode_high && i < m->leds; i++)
 		if ((m->anode_high >> m->led_anode[i] & 1) && (sinking >> m->led_sink[i] & 1))
 			lit[i / 8] |= (uint8_t)(1u << (i % 8));
 	for (int b = 0; b < MATRIX_BITMAP_BYTES; b++)
