@@ -77,6 +77,9 @@ int lle_bench_run_until(lle_bench_t *bench, uint64_t t_ns);
 /* As lle_bench_run_until, but return early (LLE_OK) once the board has at least min_bytes of UART
  * output waiting for the host. The bench time then lies between its start and t_ns. */
 int lle_bench_run_until_uart(lle_bench_t *bench, uint64_t t_ns, int board, size_t min_bytes);
+/* As lle_bench_run_until_uart, but return early once the board has max_bytes waiting or one of them
+ * is `byte` (a line's end: one call per line, not per character); byte -1 waits for max_bytes only. */
+int lle_bench_run_until_uart_byte(lle_bench_t *bench, uint64_t t_ns, int board, size_t max_bytes, int byte);
 /* The bench time: the time every board has reached. */
 uint64_t lle_bench_now_ns(const lle_bench_t *bench);
 
@@ -133,6 +136,9 @@ int lle_uart_write(lle_bench_t *bench, int board, const uint8_t *data, size_t le
 /* Take up to len bytes the board has transmitted; returns the count. */
 size_t lle_uart_read(lle_bench_t *bench, int board, uint8_t *buf, size_t len);
 size_t lle_uart_available(const lle_bench_t *bench, int board);
+/* The offset of the first waiting byte from the board equal to `byte`, or -1 (none); *t_ns (if not
+ * NULL) gets the simulated time the firmware wrote it to UDR0. */
+long lle_uart_find(const lle_bench_t *bench, int board, uint8_t byte, uint64_t *t_ns);
 /* Host bytes not yet accepted by the board's receiver. */
 size_t lle_uart_host_pending(const lle_bench_t *bench, int board);
 /* Drop host bytes not yet accepted by the board (pyserial's reset_output_buffer). */

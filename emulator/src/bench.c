@@ -202,7 +202,11 @@ static uint64_t slice_end(const lle_bench_t *bench, int k, uint64_t t_end)
 
 static bool wait_satisfied(const lle_bench_t *bench)
 {
-	return bench->wait_board && bench->wait_board->uart.to_host.len >= bench->wait_bytes;
+	if (!bench->wait_board)
+		return false;
+	const lle_bytes_t *out = &bench->wait_board->uart.to_host;
+	return out->len >= bench->wait_bytes
+	       || (bench->wait_byte >= 0 && out->len && memchr(out->data + out->head, bench->wait_byte, out->len));
 }
 
 static bool any_pty(const lle_bench_t *bench)
@@ -292,15 +296,23 @@ int lle_bench_run_until(lle_bench_t *bench, uint64_t t_ns)
 	return run_muted(bench, t_ns);
 }
 
-int lle_bench_run_until_uart(lle_bench_t *bench, uint64_t t_ns, int board, size_t min_bytes)
+int lle_bench_run_until_uart_byte(lle_bench_t *bench, uint64_t t_ns, int board, size_t max_bytes, int byte)
 {
+	if (byte < -1 || byte > UINT8_MAX)
+		return lle_fail(bench, LLE_ERR_ARG, "no such byte %d to wait for", byte);
 	bench->wait_board = lle_board_get(bench, board);
 	if (!bench->wait_board)
 		return lle_fail(bench, LLE_ERR_ARG, "no board %d", board);
-	bench->wait_bytes = min_bytes;
+	bench->wait_bytes = max_bytes;
+	bench->wait_byte = byte;
 	int rc = run_muted(bench, t_ns);
 	bench->wait_board = NULL;
 	return rc;
+}
+
+int lle_bench_run_until_uart(lle_bench_t *bench, uint64_t t_ns, int board, size_t min_bytes)
+{
+	return lle_bench_run_until_uart_byte(bench, t_ns, board, min_bytes, -1);
 }
 
 uint64_t lle_board_now_ns(const lle_bench_t *bench, int board)

@@ -195,6 +195,7 @@ struct lle_bench {
 	lle_board_t *running;    /* the board inside avr_run now, NULL between slices */
 	lle_board_t *wait_board; /* lle_bench_run_until_uart: stop once this board ... */
 	size_t wait_bytes;       /* ... has this many bytes for the host */
+	int wait_byte;           /* ... or one of them is this byte (-1: any bytes count alone) */
 	int board_count;
 	lle_board_t boards[LLE_MAX_BOARDS];
 	int link_count;

@@ -205,7 +205,8 @@ static void on_tx(struct avr_irq_t *irq, uint32_t value, void *param)
 		return;
 	if (!lle_bytes_push(&board->uart.to_host, (uint8_t)value, lle_board_time(board)))
 		lle_fail(bench, LLE_ERR_SYS, "out of memory buffering UART output of board '%s'", board->name);
-	if (bench->wait_board == board && board->uart.to_host.len >= bench->wait_bytes && bench->running)
+	if (bench->wait_board == board && bench->running
+	    && (board->uart.to_host.len >= bench->wait_bytes || (int)(uint8_t)value == bench->wait_byte))
 		lle_board_limit_slice(bench->running, lle_board_time(board));
 }
 
@@ -302,6 +303,21 @@ size_t lle_uart_read(lle_bench_t *bench, int index, uint8_t *buf, size_t len)
 {
 	lle_board_t *board = lle_board_get(bench, index);
 	return board ? lle_bytes_pop(&board->uart.to_host, buf, len) : 0;
+}
+
+long lle_uart_find(const lle_bench_t *bench, int index, uint8_t byte, uint64_t *t_ns)
+{
+	lle_board_t *board = lle_board_get(bench, index);
+	if (!board || !board->uart.to_host.len)
+		return -1;
+	const lle_bytes_t *out = &board->uart.to_host;
+	const uint8_t *at = memchr(out->data + out->head, byte, out->len);
+	if (!at)
+		return -1;
+	size_t offset = (size_t)(at - out->data);
+	if (t_ns)
+		*t_ns = out->t_ns[offset];
+	return (long)(offset - out->head);
 }
 
 size_t lle_uart_available(const lle_bench_t *bench, int index)

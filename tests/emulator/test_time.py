@@ -59,3 +59,40 @@ def test_waiting_for_a_reply_that_never_comes_times_out_in_simulated_time(bench)
     wire = len(frame("ID")) * 10 / bench.uart_baud  # the command's own time on the line (8N1)
     assert bench.now - start == pytest.approx(0.25 + wire, abs=1e-5)
     assert time.perf_counter() - t0 < 5.0, "a bounded wait must not spin in wall time"
+
+
+
+LINES = ("ID", "STAT", "ID")
+LINE_RUN_S = 0.02  # far longer than any of these replies takes on the line
+# A board stops at the first instruction boundary at or after an instant: at most one instruction late
+# (5 cycles of the 16 MHz boards: an interrupt's entry; AVR instruction set manual, "Reset and Interrupt").
+OVERSHOOT_NS = 5 * 62.5
+
+
+def _newline_written_ns(board, firmware, writes: list[tuple[int, str]]) -> tuple[bytes, int]:
+    """A twin bench (the same seed) given the same lines at the same instants, run past the last reply
+    and read with each byte's time: the last reply and when the scanner wrote its newline to UDR0."""
+    with emulated_bench(board, firmware, seed=3) as twin:
+        for t_ns, line in writes:
+            twin.run_until_ns(t_ns)
+            twin.uart_read("scanner")
+            twin.uart_write("scanner", frame(line))
+        twin.run_until_ns(twin.now_ns + round(LINE_RUN_S * 1e9))
+        timed = twin.uart_read_timed("scanner")
+        return bytes(b for _, b in timed), timed[-1][0]
+
+
+def test_a_line_read_returns_when_the_firmware_wrote_the_lines_end(board, firmware):
+    """read_until runs the bench until the terminator is sent (one run a line, not one a character)
+    and returns with every board at that instant."""
+    writes, returned = [], []
+    with emulated_bench(board, firmware, seed=3) as bench:
+        port = EmulatedSerial(bench=bench)
+        for line in LINES:
+            writes.append((bench.now_ns, line))
+            port.write(frame(line))
+            returned.append((port.read_until(b"\n"), bench.now_ns))
+    for i, (reply, now_ns) in enumerate(returned):
+        twin_reply, newline_ns = _newline_written_ns(board, firmware, writes[:i + 1])
+        assert reply == twin_reply and reply.startswith(b"OK "), (reply, twin_reply)
+        assert newline_ns <= now_ns <= newline_ns + OVERSHOOT_NS, (LINES[i], newline_ns, now_ns)

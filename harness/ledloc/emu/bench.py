@@ -448,6 +448,24 @@ class Bench:
                 self._h, end, index, min_bytes))
         return self.uart_available(board) >= min_bytes
 
+    def run_until_uart_byte(self, board: str, byte: int, max_bytes: int, timeout: float) -> bool:
+        """Run until one of the board's bytes for the host is `byte` (a line's end), or max_bytes wait,
+        or timeout (simulated s) passes: one run per line, not per character. Returns whether the byte
+        is there."""
+        next_end = self._segments(self.now_ns + to_ns(timeout))
+        index = self.index(board)
+        while (self.uart_find(board, byte)[0] < 0 and self.uart_available(board) < max_bytes
+               and (end := next_end()) is not None):
+            self._around_run(lambda end=end: self._lib.lle_bench_run_until_uart_byte(
+                self._h, end, index, max_bytes, byte))
+        return self.uart_find(board, byte)[0] >= 0
+
+    def uart_find(self, board: str, byte: int) -> tuple[int, int]:
+        """The offset of the first byte from the board waiting for the host that equals byte (or -1),
+        and the simulated time (ns) the firmware wrote it (0 if none)."""
+        t_ns = ctypes.c_uint64(0)
+        return self._lib.lle_uart_find(self._h, self.index(board), byte, ctypes.byref(t_ns)), t_ns.value
+
     def open_pty(self, board: str) -> str:
         """Serve the board's UART on a new pseudo-terminal too; returns its path."""
         buf = ctypes.create_string_buffer(128)

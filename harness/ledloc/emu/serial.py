@@ -9,6 +9,7 @@ infinite timeout (None) is refused: every wait on the bench is bounded.
 from __future__ import annotations
 
 import re
+import sys
 from typing import Any
 
 import serial
@@ -93,6 +94,8 @@ class EmulatedSerial(serial.SerialBase):
         """As pyserial's, but the timeout runs in simulated time for the whole call."""
         bench = self.bench
         deadline_ns = bench.now_ns + round((self._timeout or 0) * NS_PER_S)
+        if len(expected) == 1:
+            return self._read_through(expected[0], size, deadline_ns)
         line = bytearray()
         while size is None or len(line) < size:
             if not bench.uart_available(self._board):
@@ -101,6 +104,28 @@ class EmulatedSerial(serial.SerialBase):
                     break
             line += bench.uart_read(self._board, 1)
             if line.endswith(expected):
+                break
+        return bytes(line)
+
+    def _read_through(self, byte: int, size: int | None, deadline_ns: int) -> bytes:
+        """read_until for a one-byte terminator: the bench runs until the terminator is sent (one run a
+        line, not one a character); the read returns with every board at the instant the firmware
+        wrote it (a board that ran ahead in lockstep stays where it is)."""
+        bench, board = self.bench, self._board
+        line = bytearray()
+        while size is None or len(line) < size:
+            room = (size - len(line)) if size is not None else sys.maxsize  # no size: the byte alone
+            remaining = (deadline_ns - bench.now_ns) / NS_PER_S
+            if bench.uart_find(board, byte)[0] < 0 and bench.uart_available(board) < room and remaining > 0:
+                bench.run_until_uart_byte(board, byte, room, remaining)
+            at, sent_ns = bench.uart_find(board, byte)
+            take = min(room, at + 1 if at >= 0 else bench.uart_available(board))
+            if not take:
+                break
+            line += bench.uart_read(board, take)
+            if line[-1] == byte:
+                if bench.now_ns < sent_ns:
+                    bench.run_until_ns(sent_ns)
                 break
         return bytes(line)
 
