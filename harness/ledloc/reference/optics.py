@@ -203,13 +203,16 @@ class Ldr:
         for i in range(len(t)):
             here = segment == i
             if np.any(here):
-                out[here] = self._step(g_start, targets[i], at[here, None] - t[i] if targets.ndim > 1
+                out[here] = self.step(g_start, targets[i], at[here, None] - t[i] if targets.ndim > 1
                                        else at[here] - t[i])
             if i + 1 < len(t):
-                g_start = self._step(g_start, targets[i], t[i + 1] - t[i])
+                g_start = self.step(g_start, targets[i], t[i + 1] - t[i])
         return out
 
-    def _step(self, g: np.ndarray, target: np.ndarray, dt: ArrayLike) -> np.ndarray:
+    def step(self, g: ArrayLike, target: ArrayLike, dt: ArrayLike) -> np.ndarray:
+        """The exact first-order step from conductance ``g`` towards a constant ``target`` over ``dt`` s:
+        tau_rise if the target lies above ``g``, else tau_decay (elementwise)."""
+        g, target = np.asarray(g, dtype=float), np.asarray(target, dtype=float)
         tau = np.where(target > g, self.tau_rise_s, self.tau_decay_s)
         return target + (g - target) * np.exp(-np.asarray(dt) / tau)
 
