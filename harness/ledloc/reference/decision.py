@@ -206,7 +206,7 @@ def settle(sensor: Sensor, targets: np.ndarray, g0: np.ndarray | None = None) ->
 class Evidence:
     """What the robot knows of each LDR in the present frame (arrays of one shape): the frame's first
     and latest samples, the sample before the latest, their sigmas; ``n`` samples so far; the previous
-    frame's last two samples and bit (for the frame/complement rule)."""
+    frame's first and last two samples and bit (for the frame/complement rule)."""
 
     n: np.ndarray
     first: np.ndarray
@@ -215,6 +215,8 @@ class Evidence:
     last_s: np.ndarray
     prev: np.ndarray
     prev_s: np.ndarray
+    a_first: np.ndarray
+    a_first_s: np.ndarray
     a_last: np.ndarray
     a_last_s: np.ndarray
     a_prev: np.ndarray
@@ -298,27 +300,36 @@ def _slope_interval(slope: np.ndarray, sigma: np.ndarray, t_from: float, t_to: f
 
 def rule_differential(sensor: Sensor, ev: Evidence, z: float) -> np.ndarray:
     """(d) The absolute rules (b) and (c), and in the complement frame of a pair, for an LDR that the
-    first frame decided lit: dark (the complement is the dimmer one) as soon as the slope of G at the
-    switch has provably dropped. At the switch the slope jumps by the difference of the two frames'
-    pulls at the same G, whatever the LDR's history; a lit first frame with a provably weaker second
-    one reads as the trit 1, as the Gray decode's calibrated rule (search.c gray_feed) already treats
-    an LDR lit in both frames but clearly brighter in one."""
+    first frame decided lit: dark (this frame is the dimmer of the two) as soon as that is proven, by
+    either of two tests.
+
+    Tau-free: G rose through the first frame (its target lies above G at the switch) and falls in this
+    one (its target lies below G at the switch), so this frame's light is the weaker; sound for any
+    first-order lag, like (b). Slope: at the switch the slope of G jumps by the difference of the two
+    frames' pulls at the same G, whatever the LDR's history; the slopes before and after, carried back
+    to the switch with the tau range, must have provably dropped.
+
+    A lit first frame with a provably weaker second one reads as the trit 1, as the Gray decode's
+    calibrated rule (search.c gray_feed) already treats an LDR lit in both frames but clearly brighter
+    in one; :class:`Verdict` counts those apart."""
     out = rule_predict(sensor, ev, z)
-    mono = rule_monotone(sensor, ev, z)
-    out = np.where(out < 0, mono, out)
+    out = np.where(out < 0, rule_monotone(sensor, ev, z), out)
     w = sensor.sample_s
     nb = np.maximum(ev.n - 1, 1)
-    slope_b = (ev.last - ev.first) / (nb * w)
-    sigma_b = np.hypot(ev.last_s, ev.first_s) / (nb * w)
+    d_b = ev.last - ev.first
+    sd_b = np.hypot(ev.last_s, ev.first_s)
+    a_rose = ev.a_last - ev.a_first > z * np.hypot(ev.a_last_s, ev.a_first_s)
+    tau_free = a_rose & (-d_b > z * sd_b)
+    slope_b, sigma_b = d_b / (nb * w), sd_b / (nb * w)
     slope_a = (ev.a_last - ev.a_prev) / w
     sigma_a = np.hypot(ev.a_last_s, ev.a_prev_s) / w
-    b_lo, b_hi = (np.empty_like(slope_b) for _ in range(2))
+    b_hi = np.empty_like(slope_b)
     for n in np.unique(ev.n):
         here = ev.n == n
-        lo, hi = _slope_interval(slope_b[here], sigma_b[here], 0.5 * w, (n - 0.5) * w, z, sensor.tau_lo)
-        b_lo[here], b_hi[here] = lo, hi
-    a_lo, _ = _slope_interval(slope_a, sigma_a, -1.5 * w, -0.5 * w, z, sensor.tau_lo)
-    dimmer = ev.complement & (ev.a_bit == 1) & (ev.n >= 2) & (b_hi < a_lo)
+        b_hi[here] = _slope_interval(slope_b[here], sigma_b[here], 0.5 * w, (n - 0.5) * w, z,
+                                     sensor.tau_lo)[1]
+    a_lo = _slope_interval(slope_a, sigma_a, -1.5 * w, -0.5 * w, z, sensor.tau_lo)[0]
+    dimmer = ev.complement & (ev.a_bit == 1) & (ev.n >= 2) & (tau_free | (b_hi < a_lo))
     return np.where((out < 0) & dimmer, PAIR_DARK, out)
 
 
@@ -370,7 +381,7 @@ def run_frames(sensor: Sensor, rule: Rule, targets: np.ndarray, g0: np.ndarray, 
     frame = np.zeros(batch, dtype=int)
     wait = np.zeros(batch, dtype=int)  # samples of the radio exchange still to go
     nan = np.full(shape, np.nan)
-    ev = Evidence(np.zeros(shape, dtype=int), *(nan.copy() for _ in range(10)),
+    ev = Evidence(np.zeros(shape, dtype=int), *(nan.copy() for _ in range(12)),
                   np.full(shape, -1, dtype=int), np.zeros(shape, dtype=bool))
     dec = _undecided(shape)
     g, phase = g0.astype(float), 0
@@ -405,6 +416,8 @@ def run_frames(sensor: Sensor, rule: Rule, targets: np.ndarray, g0: np.ndarray, 
         fallback[where] = late[done]
         frame_s[where] = ev.n[done].max(axis=-1) * sensor.sample_s
         keep = np.broadcast_to(done[..., None], shape)
+        ev.a_first = np.where(keep, ev.first, ev.a_first)
+        ev.a_first_s = np.where(keep, ev.first_s, ev.a_first_s)
         ev.a_last, ev.a_last_s = np.where(keep, ev.last, ev.a_last), np.where(keep, ev.last_s, ev.a_last_s)
         ev.a_prev, ev.a_prev_s = np.where(keep, ev.prev, ev.a_prev), np.where(keep, ev.prev_s, ev.a_prev_s)
         ev.a_bit = np.where(keep, bit, ev.a_bit)
