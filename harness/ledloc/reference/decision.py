@@ -9,8 +9,9 @@ the same physics as :mod:`ledloc.reference.optics` and with the board's sensor n
   (``optics.Ldr.step``: first-order lag, tau_rise while the phase's target lies above G, tau_decay
   otherwise), so the period average follows tau_avg near its steady state and tau_decay far above it
   without that being assumed;
-- the robot's samples (robot/ldr.c): back to back, each the mean of ``rounds`` conversions per LDR (one
-  round converts every LDR once), taken here as the window's mean conductance read through the divider
+- the robot's samples: back to back, each over exactly one refresh period, the mean of ``rounds``
+  conversions per LDR (one round converts every LDR once; :class:`Sampling`), taken here as the
+  period's mean conductance (G at the phase ends) read through the divider
   with Gaussian noise of ``noise_mv`` per conversion and the ADC's floor quantisation, averaged and
   rounded as the firmware does; the robot turns the count back into conductance (s = 1024 / shade - 1)
   and knows the sample's standard deviation in conductance from its own count (1024 / (R_fixed shade^2)
@@ -68,8 +69,13 @@ def z_of(p: float) -> float:
 
 @dataclass(frozen=True)
 class Sampling:
-    """The robot's sampling plan (robot/ldr.c): ``rounds`` round-robin conversions per LDR, enough rounds
-    to span one refresh period, whole microseconds as the firmware counts them."""
+    """The robot's sampling while a frame is shown: back-to-back samples, each spanning exactly one
+    refresh period of the floor, of ``rounds`` round-robin conversions per LDR (one round converts every
+    LDR once; as many rounds as fit in the period, at least one).
+
+    Today robot/ldr.c takes ceil(period / round) rounds (rev-a: 3 in 2.5 ms) once per frame; a window of
+    exactly one period is what makes the samples of a moving LDR monotone (below), so the fast rules need
+    the robot to pace its rounds over one refresh period."""
 
     conversion_us: int
     ldr_count: int
@@ -79,12 +85,11 @@ class Sampling:
     @property
     def rounds(self) -> int:
         round_us = self.ldr_count * self.conversion_us
-        refresh_us = int(US_PER_S // self.refresh_hz)
-        return -(-refresh_us // round_us)
+        return max(1, int(US_PER_S // self.refresh_hz) // round_us)
 
     @property
     def period_s(self) -> float:
-        return self.rounds * self.ldr_count * self.conversion_us / US_PER_S
+        return 1.0 / self.refresh_hz
 
 
 @dataclass(frozen=True)
@@ -112,8 +117,10 @@ class Sensor:
         self.model, self.sampling = model, sampling
         self.phases = model.phases
         self.phase_s = 1.0 / (refresh_hz * model.phases)
-        # A sample spans this many display phases (its conversions are taken at the phase ends).
-        self.window = max(1, round(sampling.period_s / self.phase_s))
+        # A sample spans one refresh period: its conversions are taken as G at the phase ends (the mean
+        # over a whole period: the multiplex ripple cancels, and the window means of successive periods
+        # move monotonically towards their steady value, as G at any one phase of the period does).
+        self.window = model.phases
         self.sample_s = self.window * self.phase_s
         self.limits = Limits.of(model)
         self.r_fixed = model.divider.r_fixed_ohm
