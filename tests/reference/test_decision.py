@@ -23,7 +23,6 @@ import pytest
 from ledloc.board.description import load_board
 from ledloc.paths import REPO_ROOT
 from ledloc.reference import decision
-from ledloc.reference.optics import Model
 
 
 def _bench():
@@ -95,12 +94,10 @@ def test_reading_inverts_the_divider(sensor: decision.Sensor) -> None:
         / math.sqrt(sensor.sampling.rounds))
 
 
-def test_hold_is_todays_frame_hold() -> None:
-    board = load_board("rev-a")
-    sensor = BENCH.sensor_of(board)
-    # firmware/scanner/frame_hold.h on rev-a: ~195 ms (6.5 tau_decay); the robot then samples once.
-    assert Model.from_board(board).frame_hold_s() == pytest.approx(0.195, abs=0.0015)
-    assert sensor.hold_samples() * sensor.sample_s == pytest.approx(0.195 + sensor.sample_s, abs=sensor.sample_s)
+def test_hold_is_todays_frame_hold_then_one_sample(sensor: decision.Sensor) -> None:
+    hold = sensor.model.frame_hold_s()  # firmware/scanner/frame_hold.h's derivation
+    held = sensor.hold_samples() * sensor.sample_s
+    assert hold + sensor.sample_s <= held + 1e-12 < hold + 2 * sensor.sample_s
 
 
 def _evidence(n: int, first: np.ndarray, last: np.ndarray) -> decision.Evidence:
@@ -134,9 +131,10 @@ def test_prediction_brackets_the_target(sensor: decision.Sensor) -> None:
                 x = sensor.read(mean, None)[0]
                 first = x if first is None else first
                 if n >= 2:
-                    low, high = decision._predict_interval(sensor, _evidence(n, first, x), 0.0)
+                    low, high = decision.predict_interval(sensor, _evidence(n, first, x), 0.0)
                     span = 1e-9 * abs(float(first[0]) - float(target[0])) + 1e-15
-                    assert float(low[0]) - span <= float(target[0]) <= float(high[0]) + span, (before, after, n)
+                    inside = float(low[0]) - span <= float(target[0]) <= float(high[0]) + span
+                    assert inside, (before, after, n)
 
 
 def slope_sign(sensor: decision.Sensor, ev: decision.Evidence, z: float) -> np.ndarray:

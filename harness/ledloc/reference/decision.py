@@ -50,6 +50,7 @@ __all__ = [
     "class_table",
     "frame_light",
     "judge",
+    "predict_interval",
     "run_frames",
     "settle",
     "steady_conductance",
@@ -269,7 +270,7 @@ def rule_monotone(sensor: Sensor, ev: Evidence, z: float) -> np.ndarray:
     return _choose(lit, dark, ev.last >= lim.thr)
 
 
-def _predict_interval(sensor: Sensor, ev: Evidence, z: float) -> tuple[np.ndarray, np.ndarray]:
+def predict_interval(sensor: Sensor, ev: Evidence, z: float) -> tuple[np.ndarray, np.ndarray]:
     """Where the target can be, from the first and latest samples: the distance to the target shrinks by
     rho = exp(-dt / tau) with tau anywhere in [tau_lo, tau_hi] (the period-averaged pull is a mix of the
     two), so the target lies between P(rho) = G_n + (G_n - G_1) rho / (1 - rho) at both ends, widened by
@@ -290,7 +291,7 @@ def _predict_interval(sensor: Sensor, ev: Evidence, z: float) -> tuple[np.ndarra
 def rule_predict(sensor: Sensor, ev: Evidence, z: float) -> np.ndarray:
     """(c) Two-sample prediction of the steady state with the board's tau range."""
     lim = sensor.limits
-    low, high = _predict_interval(sensor, ev, z)
+    low, high = predict_interval(sensor, ev, z)
     valid = ev.n >= 2
     return _choose(valid & (low > lim.lo), valid & (high < lim.hi), 0.5 * (low + high) >= lim.thr)
 
