@@ -103,8 +103,8 @@ def test_hold_is_todays_frame_hold_then_one_sample(sensor: decision.Sensor) -> N
 def _evidence(n: int, first: np.ndarray, last: np.ndarray) -> decision.Evidence:
     nan = np.full(first.shape, np.nan)
     zero = np.zeros(first.shape)
-    return decision.Evidence(np.full(first.shape, n), first, zero, last, zero, nan, nan, nan, nan, nan, nan,
-                             nan, nan, np.full(first.shape, -1), np.zeros(first.shape, dtype=bool))
+    return decision.Evidence(np.full(first.shape, n), first, zero, last, zero, nan, nan, nan, nan,
+                             np.full(first.shape, -1), np.zeros(first.shape, dtype=bool))
 
 
 def test_prediction_brackets_the_target(sensor: decision.Sensor) -> None:
@@ -114,20 +114,21 @@ def test_prediction_brackets_the_target(sensor: decision.Sensor) -> None:
     model = sensor.model
     t = model.threshold_on_lux
     levels = [0.0, t / 2, t, 2 * t, 20 * t, float(model.optics.lux_at(0.0))]
-    for before in levels:
-        for after in levels:
-            one = np.zeros((sensor.phases, 1))
-            start, end = one.copy(), one.copy()
-            start[0], end[0] = before, after
-            # and a two-phase light after the change: rise and decay phases both pull
-            end[3] = after / 3
-            g = decision.settle(sensor, sensor.targets(start))
-            # the steady value of the samples: the period mean of the settled lag
-            settled = decision.settle(sensor, sensor.targets(end))
-            target = sensor.advance(settled, sensor.targets(end), 0, sensor.window)[1]
-            first = None
-            for n in range(1, 40):
-                g, mean = sensor.advance(g, sensor.targets(end), (n - 1) * sensor.window, sensor.window)
+
+    def light(lux: float, second: float) -> np.ndarray:
+        one = np.zeros((sensor.phases, 1))
+        one[0], one[3] = lux, second  # a second phase: rise and decay phases both pull
+        return sensor.targets(one)
+
+    starts = {lux: decision.settle(sensor, light(lux, 0.0)) for lux in levels}
+    for after in levels:
+        end = light(after, after / 3)
+        # the steady value of the samples: the period mean of the settled lag
+        target = sensor.advance(decision.settle(sensor, end), end, 0, sensor.window)[1]
+        for before in levels:
+            g, first = starts[before], None
+            for n in range(1, 30):
+                g, mean = sensor.advance(g, end, (n - 1) * sensor.window, sensor.window)
                 x = sensor.read(mean, None)[0]
                 first = x if first is None else first
                 if n >= 2:

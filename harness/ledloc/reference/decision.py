@@ -213,22 +213,18 @@ def settle(sensor: Sensor, targets: np.ndarray, g0: np.ndarray | None = None) ->
 @dataclass
 class Evidence:
     """What the robot knows of each LDR in the present frame (arrays of one shape): the frame's first
-    and latest samples, the sample before the latest, their sigmas; ``n`` samples so far; the previous
-    frame's first and last two samples and bit (for the frame/complement rule)."""
+    and latest samples and their sigmas; ``n`` samples so far; the previous frame's first and last
+    samples and bit (for the frame/complement rule)."""
 
     n: np.ndarray
     first: np.ndarray
     first_s: np.ndarray
     last: np.ndarray
     last_s: np.ndarray
-    prev: np.ndarray
-    prev_s: np.ndarray
     a_first: np.ndarray
     a_first_s: np.ndarray
     a_last: np.ndarray
     a_last_s: np.ndarray
-    a_prev: np.ndarray
-    a_prev_s: np.ndarray
     a_bit: np.ndarray
     complement: np.ndarray  # this frame is the second of a frame/complement pair
 
@@ -296,48 +292,20 @@ def rule_predict(sensor: Sensor, ev: Evidence, z: float) -> np.ndarray:
     return _choose(valid & (low > lim.lo), valid & (high < lim.hi), 0.5 * (low + high) >= lim.thr)
 
 
-def _slope_interval(slope: np.ndarray, sigma: np.ndarray, t_from: float, t_to: float, z: float,
-                    tau_lo: float) -> tuple[np.ndarray, np.ndarray]:
-    """The slope at the switch from a slope averaged between ``t_from`` and ``t_to`` (s, relative to the
-    switch): |dG/dt| shrinks at a rate between 1 / tau_hi and 1 / tau_lo, so at the switch it lies
-    between the measured one scaled by exp(t_from / tau_lo) and by exp(t_to / tau_lo) (both conservative),
-    widened by z sigma."""
-    a, b = slope * math.exp(min(t_from, 0.0) / tau_lo), slope * math.exp(max(t_to, 0.0) / tau_lo)
-    return np.minimum(a, b) - z * sigma, np.maximum(a, b) + z * sigma
-
-
 def rule_differential(sensor: Sensor, ev: Evidence, z: float) -> np.ndarray:
-    """(d) The absolute rules (b) and (c), and in the complement frame of a pair, for an LDR that the
-    first frame decided lit: dark (this frame is the dimmer of the two) as soon as that is proven, by
-    either of two tests.
-
-    Tau-free: G rose through the first frame (its target lies above G at the switch) and falls in this
-    one (its target lies below G at the switch), so this frame's light is the weaker; sound for any
-    first-order lag, like (b). Slope: at the switch the slope of G jumps by the difference of the two
-    frames' pulls at the same G, whatever the LDR's history; the slopes before and after, carried back
-    to the switch with the tau range, must have provably dropped.
+    """(d) The absolute rules (c) and (b), and in the complement frame of a pair, for an LDR that the
+    first frame decided lit: dark (this frame is the dimmer of the two) as soon as G is proven to have
+    risen through the first frame (its target lies above G at the switch) and to fall in this one (its
+    target lies below G at the switch). Tau-free, sound for any first-order lag, like (b).
 
     A lit first frame with a provably weaker second one reads as the trit 1, as the Gray decode's
     calibrated rule (search.c gray_feed) already treats an LDR lit in both frames but clearly brighter
     in one; :class:`Verdict` counts those apart."""
     out = rule_predict(sensor, ev, z)
     out = np.where(out < 0, rule_monotone(sensor, ev, z), out)
-    w = sensor.sample_s
-    nb = np.maximum(ev.n - 1, 1)
-    d_b = ev.last - ev.first
-    sd_b = np.hypot(ev.last_s, ev.first_s)
     a_rose = ev.a_last - ev.a_first > z * np.hypot(ev.a_last_s, ev.a_first_s)
-    tau_free = a_rose & (-d_b > z * sd_b)
-    slope_b, sigma_b = d_b / (nb * w), sd_b / (nb * w)
-    slope_a = (ev.a_last - ev.a_prev) / w
-    sigma_a = np.hypot(ev.a_last_s, ev.a_prev_s) / w
-    b_hi = np.empty_like(slope_b)
-    for n in np.unique(ev.n):
-        here = ev.n == n
-        b_hi[here] = _slope_interval(slope_b[here], sigma_b[here], 0.5 * w, (n - 0.5) * w, z,
-                                     sensor.tau_lo)[1]
-    a_lo = _slope_interval(slope_a, sigma_a, -1.5 * w, -0.5 * w, z, sensor.tau_lo)[0]
-    dimmer = ev.complement & (ev.a_bit == 1) & (ev.n >= 2) & (tau_free | (b_hi < a_lo))
+    b_falls = ev.first - ev.last > z * np.hypot(ev.last_s, ev.first_s)
+    dimmer = ev.complement & (ev.a_bit == 1) & (ev.n >= 2) & a_rose & b_falls
     return np.where((out < 0) & dimmer, PAIR_DARK, out)
 
 
@@ -389,7 +357,7 @@ def run_frames(sensor: Sensor, rule: Rule, targets: np.ndarray, g0: np.ndarray, 
     frame = np.zeros(batch, dtype=int)
     wait = np.zeros(batch, dtype=int)  # samples of the radio exchange still to go
     nan = np.full(shape, np.nan)
-    ev = Evidence(np.zeros(shape, dtype=int), *(nan.copy() for _ in range(12)),
+    ev = Evidence(np.zeros(shape, dtype=int), *(nan.copy() for _ in range(8)),
                   np.full(shape, -1, dtype=int), np.zeros(shape, dtype=bool))
     dec = _undecided(shape)
     g, phase = g0.astype(float), 0
@@ -406,7 +374,6 @@ def run_frames(sensor: Sensor, rule: Rule, targets: np.ndarray, g0: np.ndarray, 
         s = np.broadcast_to(showing[..., None], shape)
         first = s & (ev.n == 0)
         ev.first, ev.first_s = np.where(first, value, ev.first), np.where(first, sigma, ev.first_s)
-        ev.prev, ev.prev_s = np.where(s, ev.last, ev.prev), np.where(s, ev.last_s, ev.prev_s)
         ev.last, ev.last_s = np.where(s, value, ev.last), np.where(s, sigma, ev.last_s)
         ev.n = np.where(s, ev.n + 1, ev.n)
         ev.complement = s & pairs & (f[..., None] % 2 == 1)
@@ -427,7 +394,6 @@ def run_frames(sensor: Sensor, rule: Rule, targets: np.ndarray, g0: np.ndarray, 
         ev.a_first = np.where(keep, ev.first, ev.a_first)
         ev.a_first_s = np.where(keep, ev.first_s, ev.a_first_s)
         ev.a_last, ev.a_last_s = np.where(keep, ev.last, ev.a_last), np.where(keep, ev.last_s, ev.a_last_s)
-        ev.a_prev, ev.a_prev_s = np.where(keep, ev.prev, ev.a_prev), np.where(keep, ev.prev_s, ev.a_prev_s)
         ev.a_bit = np.where(keep, bit, ev.a_bit)
         ev.n = np.where(keep, 0, ev.n)
         dec = np.where(keep, -1, dec)
