@@ -136,7 +136,7 @@ class Sensor:
 
     def advance(self, g: np.ndarray, targets: np.ndarray, phase0: int,
                 count: int) -> tuple[np.ndarray, np.ndarray]:
-        """Step G through ``count`` display phases from phase index ``phase0``; ``targets`` (phases, *g's
+        """Step G through ``count`` display phases from phase index ``phase0``; ``targets`` (phases, then g's
         shape) is the steady conductance of each phase's light. Returns (G at the end, the mean of G at
         the phase ends: one sample's conversions)."""
         total = np.zeros_like(g)
@@ -338,7 +338,7 @@ def run_frames(sensor: Sensor, rule: Rule, targets: np.ndarray, g0: np.ndarray, 
     """Show frames back to back, each until the rule (or the fallback) has decided every LDR of its
     batch item, then kept lit for ``exchange_s`` (the radio exchange; whole samples) before the next.
 
-    ``targets`` (frames, phases, *batch, ldrs): each phase's steady conductance; ``g0`` (*batch, ldrs):
+    ``targets`` (frames, phases, batch..., ldrs): each phase's steady conductance; ``g0`` (batch..., ldrs):
     the conductance at the start. ``p_false``: the allowed false-decision probability per LDR-frame;
     each sample's test gets p_false / (2 x the tests a frame can take) (level and slope, union bound).
     ``pairs``: frames 2i, 2i + 1 are a frame and its complement (the Gray search, the check frames)."""
