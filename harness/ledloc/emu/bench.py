@@ -441,24 +441,27 @@ class Bench:
     def run_until_uart(self, board: str, min_bytes: int, timeout: float) -> bool:
         """Run until the board has sent at least min_bytes for the host, or timeout (simulated s) passes.
         Returns whether the bytes are there."""
-        next_end = self._segments(self.now_ns + to_ns(timeout))
-        index = self.index(board)
-        while self.uart_available(board) < min_bytes and (end := next_end()) is not None:
-            self._around_run(lambda end=end: self._lib.lle_bench_run_until_uart(
-                self._h, end, index, min_bytes))
+        self._run_until_output(board, min_bytes, -1, timeout)
         return self.uart_available(board) >= min_bytes
 
     def run_until_uart_byte(self, board: str, byte: int, max_bytes: int, timeout: float) -> bool:
         """Run until one of the board's bytes for the host is `byte` (a line's end), or max_bytes wait,
         or timeout (simulated s) passes: one run per line, not per character. Returns whether the byte
         is there."""
+        self._run_until_output(board, max_bytes, byte, timeout)
+        return self.uart_find(board, byte)[0] >= 0
+
+    def _run_until_output(self, board: str, max_bytes: int, byte: int, timeout: float) -> None:
+        """Run until max_bytes wait for the host, or (byte >= 0) one of them is byte, or timeout passes."""
         next_end = self._segments(self.now_ns + to_ns(timeout))
         index = self.index(board)
-        while (self.uart_find(board, byte)[0] < 0 and self.uart_available(board) < max_bytes
-               and (end := next_end()) is not None):
+
+        def waiting() -> bool:
+            return self.uart_available(board) < max_bytes and (byte < 0 or self.uart_find(board, byte)[0] < 0)
+
+        while waiting() and (end := next_end()) is not None:
             self._around_run(lambda end=end: self._lib.lle_bench_run_until_uart_byte(
                 self._h, end, index, max_bytes, byte))
-        return self.uart_find(board, byte)[0] >= 0
 
     def uart_find(self, board: str, byte: int) -> tuple[int, int]:
         """The offset of the first byte from the board waiting for the host that equals byte (or -1),

@@ -64,7 +64,6 @@ _SIGNATURES: dict[str, tuple[object, list[object]]] = {
     "lle_bench_board_count": (c_int, [c_void_p]),
     "lle_bench_board_index": (c_int, [c_void_p, c_char_p]),
     "lle_bench_run_until": (c_int, [c_void_p, c_uint64]),
-    "lle_bench_run_until_uart": (c_int, [c_void_p, c_uint64, c_int, c_size_t]),
     "lle_bench_run_until_uart_byte": (c_int, [c_void_p, c_uint64, c_int, c_size_t, c_int]),
     "lle_bench_now_ns": (c_uint64, [c_void_p]),
     "lle_board_now_ns": (c_uint64, [c_void_p, c_int]),
