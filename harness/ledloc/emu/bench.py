@@ -409,11 +409,16 @@ class Bench:
     def uart_read_timed(self, board: str) -> list[tuple[int, int]]:
         """Every byte the board has sent and the host has not read, with the simulated time (ns) the
         firmware wrote it to UDR0."""
-        index, out = self.index(board), []
+        out = []
         while self.uart_available(board):
-            t_ns = self._lib.lle_uart_oldest_ns(self._h, index)
+            t_ns = self.uart_oldest_ns(board)
             out.append((t_ns, self.uart_read(board, 1)[0]))
         return out
+
+    def uart_oldest_ns(self, board: str) -> int:
+        """The simulated time (ns) the firmware wrote the oldest byte waiting for the host to UDR0
+        (meaningless when none waits: see uart_available)."""
+        return self._lib.lle_uart_oldest_ns(self._h, self.index(board))
 
     def uart_available(self, board: str) -> int:
         """How many bytes from the board wait for the host."""
