@@ -72,7 +72,8 @@ def test_each_segment_runs_near_the_asked_speed(board: Board, speed: float) -> N
     pitch = board.matrix.pitch_mm
     side, turn = route(board, "square", speed).steps[:2]
     (arc,) = route(board, "circle", speed).steps
-    centre = [(ground_mm_s(board, s.left_us) + ground_mm_s(board, s.right_us)) / 2 / pitch for s in (side, arc)]
+    centre = [(ground_mm_s(board, s.left_us) + ground_mm_s(board, s.right_us)) / 2 / pitch
+              for s in (side, arc)]
     wheel = ground_mm_s(board, turn.right_us) / pitch
     for v in (*centre, wheel):
         assert abs(v - speed) <= SPEED_SLACK * speed * (1 + 1e-9)

@@ -5,6 +5,8 @@
   ledloc localize [--board REV] [--pose X,Y,HEADING | --random N] [--strategy S] [--estimator E]
                   [--verify] [--faults PLAN] [--json] [--png FILE] [--port DEVICE]
                                                   the main job: fix the robot's pose, report it
+  ledloc track    --path square|circle|FILE --speed S [--board REV] [--json] [--png FILE] [--port DEVICE]
+                                                  drive a path and track it (TRACK), beside the true pose
   ledloc trace    [--board REV] [--pose X,Y,HEADING] [--strategy S] [--estimator E] [--vcd FILE]
                   [--radio-log FILE] [--from S] [--to S]   one fix recorded to VCD and a python-can log
   ledloc run      IMAGE [--role R] [--timeout T] [--expect-text T] [--fail-text T] [--input T]
@@ -355,6 +357,45 @@ def cmd_localize(args: argparse.Namespace) -> int:
         for report, path in zip(reports, _png_paths(args.png, len(reports)), strict=True):
             draw(report, path)
     return OK if all(r.fix.ok for r in reports) else FAILED
+
+
+def cmd_track(args: argparse.Namespace) -> int:
+    from ledloc.commands.track import LEGEND, as_dict, draw, table
+    from ledloc.host.route import RouteError, route
+    from ledloc.reference.optics import Model
+    from ledloc.runs.tracking import LineTimes, TrackingError, run_route
+
+    args.seed = bench_seed(args)
+    board = load_board(args.board)
+    try:
+        planned = route(board, args.path, args.speed)
+    except RouteError as exc:
+        raise CliError(str(exc), USAGE) from None
+    if args.png:
+        output_files((args.png, None))
+    with scanner_session(args, board, FIX_ROLES) as (client, bench):
+        client.wait_ready()
+        times = LineTimes(client.port, bench)
+        try:
+            run = run_route(ScannerClient(times, client.reply_timeout), times, board, planned,
+                            Model.from_board(board).frame_hold_s(), bench)
+        except TrackingError as exc:
+            raise CliError(str(exc), FAILED) from None
+    if args.json:
+        print_json({"board": board.revision, "scanner": where(args, board), **as_dict(run)})
+    else:
+        print(f"scanner  {where(args, board)}")
+        start = planned.start
+        print(f"path     {planned.name} at {planned.speed:g} pitch/s: {len(planned.steps)} segments from "
+              f"{start.x:.3f}, {start.y:.3f}, {start.heading_deg:.2f} deg\n")
+        print(table(run) + "\n")
+        print(LEGEND)
+    if args.png:
+        draw(run, board, args.png)
+    if run.status != "ok":
+        print(f"ledloc track: the run ended with {run.terminal}", file=sys.stderr)
+        return FAILED
+    return OK
 
 
 def output_files(*paths: tuple[Path, Path | None]) -> None:
@@ -839,6 +880,21 @@ def _parser() -> argparse.ArgumentParser:
                    help="draw the floor and the fix (FILE-<i>.png for N > 1)")
     p.add_argument("--port", help="a real scanner's serial device instead of the emulated bench")
     p.set_defaults(func=cmd_localize)
+
+    p = sub.add_parser("track", help="drive a path and track it (TRACK), beside the true pose")
+    common(p)
+    p.add_argument("--path", required=True, metavar="square|circle|FILE",
+                   help="square (6 pitches), circle (radius 4 pitches), or a path file: one segment a line, "
+                        "line <pitches>, arc <radius> <degrees>, spin <degrees>, stop <seconds>, an optional "
+                        "first start <x> <y> <heading>; # comments (docs/tracking.md)")
+    p.add_argument("--speed", type=float, default=1.0,
+                   help="the robot's speed, pitches per second (a spin: each wheel's; default 1)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    p.add_argument("--png", type=Path, metavar="FILE",
+                   help="draw the true and estimated paths on the floor and the error over time")
+    p.add_argument("--port",
+                   help="a real scanner's serial device instead of the emulated bench (no true pose)")
+    p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("trace", help="record one fix to a VCD and a python-can log of the radio traffic")
     common(p)

@@ -25,7 +25,7 @@ from ledloc.host.client import BITS_PER_CHAR, LINE_END, ScannerClient
 from ledloc.host.locate import MS_PER_S
 from ledloc.host.route import FULL_TURN_DEG, Route
 from ledloc.host.track import FIX, LOST, Track, TrackLine, lines_max, track, track_budget_s
-from ledloc.reference.geometry import Pose
+from ledloc.reference.geometry import Pose, heading_error_deg
 
 RECORD_STEP_NS = 2_000_000  # the true pose sampled every 2 ms simulated: 0.01 pitch apart at 5 pitch/s
 NS_PER_US = 1000
@@ -154,7 +154,7 @@ class Tracked:
     def heading_error_deg(self) -> float | None:
         if self.true is None:
             return None
-        return abs((self.line.heading_deg - self.true.heading_deg + 180.0) % FULL_TURN_DEG - 180.0)
+        return heading_error_deg(self.line.heading_deg, self.true.heading_deg)
 
 
 @dataclass
@@ -164,25 +164,29 @@ class TrackRun:
 
     route: Route
     tracked: list[Tracked] = field(default_factory=list)
+    #: The first lines of `tracked`: the acquisition's (the cold fix at rest, before the route).
+    acquisition_lines: int = 0
     cold_fix_s: float | None = None
     tracking_s: float = 0.0
     status: str = "ok"
     terminal: str = ""
 
     def summary(self) -> dict[str, float | int | None]:
-        """fixes_per_s: ``fix`` lines per second of the TRACK commands' device time (the first cold
-        fix not counted); the p95 errors over the measured lines (``fix`` and ``check``)."""
-        measured = [t for t in self.tracked if t.line.measured and t.true is not None]
+        """Over the route's lines (not the acquisition's): fixes_per_s, ``fix`` lines per second of
+        the TRACK commands' device time; the p95 errors over the measured lines (``fix`` and
+        ``check``) against the true pose; the lost lines."""
+        lines = self.tracked[self.acquisition_lines:]
+        measured = [t for t in lines if t.line.measured and t.true is not None]
         errors = [t.error_pitch for t in measured]
         headings = [t.heading_error_deg for t in measured]
-        fixes = sum(t.line.status == FIX for t in self.tracked)
+        fixes = sum(t.line.status == FIX for t in lines)
         return {
             "fixes_per_s": fixes / self.tracking_s if self.tracking_s else None,
             "error_p95_pitch": float(np.percentile(errors, P95)) if errors else None,
             "heading_p95_deg": float(np.percentile(headings, P95)) if headings else None,
-            "lost": sum(t.line.status == LOST for t in self.tracked),
-            "lines": len(self.tracked),
-            "measured": sum(t.line.measured for t in self.tracked),
+            "lost": sum(t.line.status == LOST for t in lines),
+            "lines": len(lines),
+            "measured": sum(t.line.measured for t in lines),
             "cold_fix_s": self.cold_fix_s,
             "tracking_s": self.tracking_s,
         }
@@ -240,6 +244,7 @@ def run_route(client: ScannerClient, times: LineTimes, board: Board, route: Rout
     if first.cold_fixes and first.cold_fixes[0].scan_us is not None:
         run.cold_fix_s = first.cold_fixes[0].scan_us / 1e6
     run.tracking_s = 0.0  # the acquisition is the cold fix's figure, not tracking's
+    run.acquisition_lines = len(run.tracked)
     for step in route.steps:
         command = step.command(board.drive)
         if command is not None:
