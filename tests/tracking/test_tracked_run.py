@@ -99,7 +99,7 @@ def test_each_line_applies_age_us_before_its_first_byte(board: Board) -> None:
     # within a TRACK, LINE_S apart; across two, the OK line's 1 ms and (a new segment) the DRIVE's 10 ms too
     allowed = (LINE_S, LINE_S + 0.001, LINE_S + 0.011)
     assert all(any(g == pytest.approx(a) for a in allowed) for g in gaps), gaps
-    assert LINE_S + 0.011 in [round(g, 6) for g in gaps]
+    assert round(LINE_S + 0.011, 6) in [round(g, 6) for g in gaps], "a DRIVE between two TRACKs"
 
 
 def test_the_summary_counts_the_routes_fix_lines_per_second_of_tracking(board: Board) -> None:
