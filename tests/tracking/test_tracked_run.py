@@ -30,11 +30,12 @@ class ScriptedScanner:
 
     def __init__(self, fail_at: int | None = None):
         self.timeout: float | None = 1.0
-        self.now = 0.0
+        self.now = self.started = 100.0  # the port's clock is not the run's: t_s counts from the run
         self.sent: list[str] = []
         self.queue: list[tuple[float, str]] = []
         self.fail_at = fail_at
         self.tracks = 0
+        self.trk_sent: list[tuple[float, int]] = []  # each TRK line: when it was sent, its age_us
 
     def clock(self) -> float:
         return self.now
@@ -51,11 +52,13 @@ class ScriptedScanner:
             for i in range(n):
                 status = "fix" if i % 2 == 0 else "check"
                 lines.append(f"TRK st={status} x=5.000 y=5.000 th=10.00 used=FF plane={i % 6} "
-                             f"age_us={AGE_US}")
+                             f"age_us={AGE_US + 1000 * i}")
             lines.append("ERR RADIO no-reply" if self.tracks == self.fail_at else f"OK TRACK n={n} lost=0")
             for line in lines:
                 t += LINE_S if line.startswith("TRK") else 0.001
                 self.queue.append((t, line))
+                if line.startswith("TRK"):
+                    self.trk_sent.append((t, int(line.rsplit("=", 1)[1])))
             self.tracks += 1
         return len(data)
 
@@ -93,13 +96,12 @@ def test_the_route_is_driven_segment_by_segment_each_covered_by_its_lines(board:
 
 
 def test_each_line_applies_age_us_before_its_first_byte(board: Board) -> None:
-    _, _, _, result = run(board)
-    starts = [t.t_s + AGE_US / 1e6 for t in result.tracked]
-    gaps = [b - a for a, b in zip(starts, starts[1:], strict=False)]
-    # within a TRACK, LINE_S apart; across two, the OK line's 1 ms and (a new segment) the DRIVE's 10 ms too
-    allowed = (LINE_S, LINE_S + 0.001, LINE_S + 0.011)
-    assert all(any(g == pytest.approx(a) for a in allowed) for g in gaps), gaps
-    assert round(LINE_S + 0.011, 6) in [round(g, 6) for g in gaps], "a DRIVE between two TRACKs"
+    """The scripted lines' bytes arrive whole at their instant (no baud rate: no time on the wire)."""
+    port, _, _, result = run(board)
+    assert len(result.tracked) == len(port.trk_sent)
+    for t, (sent, age_us) in zip(result.tracked, port.trk_sent, strict=True):
+        assert t.line.age_us == age_us
+        assert t.t_s == pytest.approx(sent - port.started - age_us / 1e6, abs=1e-9)
 
 
 def test_the_summary_counts_the_routes_fix_lines_per_second_of_tracking(board: Board) -> None:
