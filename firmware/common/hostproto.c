@@ -6,6 +6,7 @@
 #include "hostproto.h"
 #include "uart.h"
 
+#include <math.h>
 #include <string.h>
 
 _Static_assert(HOSTPROTO_LINE_MAX < UINT8_MAX, "line length must fit hostproto_rx_t.len");
@@ -172,6 +173,19 @@ void hostproto_put_i32(int32_t value)
     } else {
         hostproto_put_u32((uint32_t)value);
     }
+}
+
+void hostproto_put_fixed(float value, float scale)
+{
+    int32_t scaled = (int32_t)lroundf(value * scale);
+    uint32_t magnitude = scaled < 0 ? (uint32_t)(-scaled) : (uint32_t)scaled;
+    uint32_t unit = (uint32_t)scale;
+    if (scaled < 0)
+        hostproto_put_char('-');
+    hostproto_put_u32(magnitude / unit);
+    hostproto_put_char('.');
+    for (uint32_t digit = unit / 10u; digit > 0; digit /= 10u)
+        hostproto_put_char((char)('0' + (magnitude % (digit * 10u)) / digit));
 }
 
 void hostproto_put_hex8(uint8_t value)

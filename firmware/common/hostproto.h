@@ -126,6 +126,7 @@ void hostproto_put_str_P(const char *s_P);
 void hostproto_put_u32(uint32_t value);
 void hostproto_put_i32(int32_t value);
 void hostproto_put_hex8(uint8_t value);         /* two upper-case hex digits */
+void hostproto_put_fixed(float value, float scale); /* rounded to 1/scale (100 or 1000: 2 or 3 decimals), signed */
 void hostproto_end(void);                       /* "*HH\r\n" */
 /* The whole terminal line "ERR <code> <reason>". */
 void hostproto_error_P(const char *code_P, const char *reason_P);

@@ -50,6 +50,15 @@ _Static_assert(sizeof(radio_drive_t) == 2u * DR_FIELDS, "radio_drive_t: three 16
 _Static_assert(RADIO_LEN_GOTO_STEP == RADIO_LEN_DRIVE && sizeof(radio_goto_t) == sizeof(radio_drive_t),
                "GOTO_STEP's body is laid out as DRIVE's: three 16-bit fields");
 _Static_assert(RADIO_LEN_GOTO_REPLY == OFF_GR_MS + 2u + RADIO_TAG_LEN, "layout");
+/* TRACK_REPLY: status, next, used, then x, y, heading as IEEE binary32 (ESTIMATE_REPLY's) */
+#define OFF_TR_STATUS (OFF_REPLY_BODY + 0u)
+#define OFF_TR_NEXT   (OFF_REPLY_BODY + 1u)
+#define OFF_TR_USED   (OFF_REPLY_BODY + 2u)
+#define OFF_TR_FLOATS (OFF_REPLY_BODY + 3u)
+_Static_assert(RADIO_LEN_TRACK_REPLY == OFF_TR_FLOATS + 4u * RADIO_TRACK_FLOATS + RADIO_TAG_LEN, "layout");
+_Static_assert(offsetof(radio_track_reply_t, heading_deg) - offsetof(radio_track_reply_t, x)
+                   == 4u * (RADIO_TRACK_FLOATS - 1u),
+               "TRACK_REPLY's floats are consecutive in radio_track_reply_t");
 _Static_assert(RADIO_LEN_SAMPLE_REPLY == OFF_SR_RESET + 1u + RADIO_TAG_LEN, "layout");
 _Static_assert(RADIO_LEN_CAL_REPLY == OFF_CR_RESET + 1u + RADIO_TAG_LEN, "layout");
 _Static_assert(RADIO_LEN_SAMPLE_REPLY <= RADIO_MAX_MESSAGE && RADIO_LEN_CAL_REPLY <= RADIO_MAX_MESSAGE,
@@ -78,14 +87,14 @@ static uint16_t get_u16(const uint8_t *p)
 
 /* Each type's length, by its number: requests 1..RADIO_TYPES, replies the same numbers with
  * RADIO_REPLY_BIT set (most are their request's; 0x83 is EPOCH_REPLY, DRIVE's is 0x84). */
-#define RADIO_TYPES 7u
+#define RADIO_TYPES 8u
 static const uint8_t lengths[2][RADIO_TYPES] PROGMEM = {
     { RADIO_LEN_SAMPLE_REQUEST, RADIO_LEN_CALIBRATE, RADIO_LEN_DRIVE, RADIO_LEN_POINTS, RADIO_LEN_POINTS,
-      RADIO_LEN_ESTIMATE, RADIO_LEN_GOTO_STEP },
+      RADIO_LEN_ESTIMATE, RADIO_LEN_GOTO_STEP, RADIO_LEN_TRACK_STEP },
     { RADIO_LEN_SAMPLE_REPLY, RADIO_LEN_CAL_REPLY, RADIO_LEN_EPOCH_REPLY, RADIO_LEN_DRIVE_REPLY,
-      RADIO_LEN_POINTS_REPLY, RADIO_LEN_ESTIMATE_REPLY, RADIO_LEN_GOTO_REPLY },
+      RADIO_LEN_POINTS_REPLY, RADIO_LEN_ESTIMATE_REPLY, RADIO_LEN_GOTO_REPLY, RADIO_LEN_TRACK_REPLY },
 };
-_Static_assert(RADIO_MSG_GOTO_STEP == RADIO_TYPES && RADIO_MSG_GOTO_REPLY == (RADIO_REPLY_BIT | RADIO_TYPES)
+_Static_assert(RADIO_MSG_TRACK_STEP == RADIO_TYPES && RADIO_MSG_TRACK_REPLY == (RADIO_REPLY_BIT | RADIO_TYPES)
                    && RADIO_MSG_EPOCH_REPLY == (RADIO_REPLY_BIT | 3u)
                    && RADIO_MSG_DRIVE_REPLY == (RADIO_REPLY_BIT | 4u),
                "the length table's order is the types' numbers");
@@ -152,6 +161,10 @@ static bool reply_valid(const radio_msg_t *msg)
     }
     case RADIO_MSG_GOTO_REPLY:
         return msg->u.goto_reply.status < RADIO_GOTO_STATUS_COUNT;
+    case RADIO_MSG_TRACK_REPLY: {
+        const radio_track_reply_t *r = &msg->u.track_reply;
+        return r->status < RADIO_TRACK_STATUS_COUNT && (r->next < RADIO_TRACK_PLANES || r->next == RADIO_TRACK_NONE);
+    }
     default: /* EPOCH_REPLY, DRIVE_REPLY, POINTS_REPLY; ESTIMATE_REPLY: the scanner judges its status
               * (scanner/radio.c) */
         return true;
@@ -233,6 +246,14 @@ uint8_t radio_proto_encode(siphash_key_fn key, const radio_msg_t *msg, uint8_t *
         buf[OFF_GR_STATUS] = msg->u.goto_reply.status;
         put_u16(&buf[OFF_GR_MS], msg->u.goto_reply.ms);
         break;
+    case RADIO_MSG_TRACK_REPLY: {
+        const radio_track_reply_t *r = &msg->u.track_reply;
+        buf[OFF_TR_STATUS] = r->status;
+        buf[OFF_TR_NEXT] = r->next;
+        buf[OFF_TR_USED] = r->used;
+        memcpy(&buf[OFF_TR_FLOATS], &r->x, 4u * RADIO_TRACK_FLOATS);
+        break;
+    }
     default: /* RADIO_MSG_DRIVE_REPLY, RADIO_MSG_POINTS_REPLY: no body */
         break;
     }
@@ -279,6 +300,7 @@ radio_result_t radio_proto_parse_request(const uint8_t *buf, uint8_t len, radio_
     msg->epoch = get_u16(&buf[RADIO_OFF_EPOCH]);
     switch (msg->type) {
     case RADIO_MSG_SAMPLE_REQUEST:
+    case RADIO_MSG_TRACK_STEP: /* its value in the same place: sample_request.frame */
         msg->u.sample_request.frame = get_u16(&buf[OFF_REQ_VALUE]);
         break;
     case RADIO_MSG_CALIBRATE:
@@ -339,6 +361,14 @@ radio_result_t radio_proto_parse_reply(const uint8_t *buf, uint8_t len, radio_ms
         msg->u.goto_reply.status = buf[OFF_GR_STATUS];
         msg->u.goto_reply.ms = get_u16(&buf[OFF_GR_MS]);
         break;
+    case RADIO_MSG_TRACK_REPLY: {
+        radio_track_reply_t *r = &msg->u.track_reply;
+        r->status = buf[OFF_TR_STATUS];
+        r->next = buf[OFF_TR_NEXT];
+        r->used = buf[OFF_TR_USED];
+        memcpy(&r->x, &buf[OFF_TR_FLOATS], 4u * RADIO_TRACK_FLOATS);
+        break;
+    }
     case RADIO_MSG_EPOCH_REPLY:
         msg->epoch = get_u16(&buf[OFF_ER_EPOCH]);
         break;

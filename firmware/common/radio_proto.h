@@ -55,6 +55,7 @@ typedef enum {
     RADIO_MSG_POINTS_HIGH = 0x05,    /* scanner -> robot: ... of LDRs 4..7 */
     RADIO_MSG_ESTIMATE = 0x06,       /* scanner -> robot: estimate the pose from the points held */
     RADIO_MSG_GOTO_STEP = 0x07,      /* scanner -> robot: drive one leg toward a point of the floor */
+    RADIO_MSG_TRACK_STEP = 0x08,     /* scanner -> robot: a tracking pattern is shown: sample, fix, say what next */
     RADIO_MSG_SAMPLE_REPLY = 0x81,   /* robot -> scanner */
     RADIO_MSG_CAL_REPLY = 0x82,      /* robot -> scanner */
     RADIO_MSG_EPOCH_REPLY = 0x83,    /* robot -> scanner: the request was for another epoch; mine is */
@@ -62,6 +63,7 @@ typedef enum {
     RADIO_MSG_POINTS_REPLY = 0x85,   /* robot -> scanner: points held (no body) */
     RADIO_MSG_ESTIMATE_REPLY = 0x86, /* robot -> scanner: the estimate */
     RADIO_MSG_GOTO_REPLY = 0x87,     /* robot -> scanner: the leg's time, or arrived, or no pose */
+    RADIO_MSG_TRACK_REPLY = 0x88,    /* robot -> scanner: the tracked pose, its status, the next pattern */
 } radio_msg_type_t;
 #define RADIO_REPLY_BIT 0x80u /* set in every reply's type, clear in every request's */
 
@@ -79,6 +81,8 @@ typedef enum {
 #define RADIO_LEN_ESTIMATE_REPLY (RADIO_REPLY_HEADER_LEN + 2u + 4u * RADIO_ESTIMATE_FLOATS + RADIO_TAG_LEN) /* 32 */
 #define RADIO_LEN_GOTO_STEP      (RADIO_REQUEST_HEADER_LEN + 6u + RADIO_TAG_LEN)                     /* 22 */
 #define RADIO_LEN_GOTO_REPLY     (RADIO_REPLY_HEADER_LEN + 3u + RADIO_TAG_LEN)                       /* 13 */
+#define RADIO_LEN_TRACK_STEP     (RADIO_REQUEST_HEADER_LEN + 2u + RADIO_TAG_LEN)                     /* 18 */
+#define RADIO_LEN_TRACK_REPLY    (RADIO_REPLY_HEADER_LEN + 3u + 4u * RADIO_TRACK_FLOATS + RADIO_TAG_LEN) /* 25 */
 /* POINTS: the estimator's input, exact (docs/radio-protocol.md "Points"). An LDR's point is the
  * centroid of the n LEDs it stands for, (sum_col / n, sum_row / n) in pitches; the LED rule sends its
  * one LED as n = 1. Two words per LDR: word 0 = sum_col | ((n - 1) & 0xF) << 12, word 1 = sum_row |
@@ -106,6 +110,20 @@ typedef enum {
 #define RADIO_GOTO_ARRIVED 1u /* the last estimate is within the tolerance of the target: no leg */
 #define RADIO_GOTO_NO_POSE 2u /* no estimate with a heading since the robot last moved or reset: no leg */
 #define RADIO_GOTO_STATUS_COUNT 3u
+
+/* TRACK_STEP's value: the pattern shown (RADIO_TRACK_PLANES of them, robot/track.h; RADIO_TRACK_NONE: none,
+ * the robot only says what to show next) | the scanner's frame number's low byte << 8, by which the robot
+ * knows a request sent again (its reply lost) from the next frame's. TRACK_REPLY's status: */
+#define RADIO_TRACK_FIX     0u /* a new estimate from the tracking frames */
+#define RADIO_TRACK_CHECKED 1u /* the last estimate moved on by odometry, a check frame agrees with it */
+#define RADIO_TRACK_WARM    2u /* moved on by odometry only: not every pattern seen since the cold fix */
+#define RADIO_TRACK_LOST    3u /* the frames contradict the track: it is dropped (the pose: the prediction) */
+#define RADIO_TRACK_NO_POSE 4u /* no track (TRACK_STEP without a pattern shown): a cold fix is needed */
+#define RADIO_TRACK_STATUS_COUNT 5u
+#define RADIO_TRACK_CODE_PLANES 8u /* the patterns (common/track_pattern.h): columns and rows, four phases */
+#define RADIO_TRACK_PLANES 10u     /* ... and a check pattern for each axis */
+#define RADIO_TRACK_NONE 0xFFu     /* value: no pattern shown; next: no pattern to show, fix cold first */
+#define RADIO_TRACK_FLOATS 3u      /* x, y, heading */
 
 /* The context a reply's tag covers: its request's session and sequence. */
 #define RADIO_CONTEXT_LEN 4u
@@ -168,6 +186,13 @@ typedef struct {
 } radio_goto_reply_t;
 
 typedef struct {
+    uint8_t status;       /* RADIO_TRACK_* */
+    uint8_t next;         /* the pattern to show next, 0 .. RADIO_TRACK_PLANES - 1, or RADIO_TRACK_NONE */
+    uint8_t used;         /* bit k: LDR k's point was in the fit (RADIO_TRACK_FIX), else 0 */
+    float x, y, heading_deg; /* the pose: pitches and degrees [0, 360), as ESTIMATE_REPLY's */
+} radio_track_reply_t;
+
+typedef struct {
     uint16_t word[RADIO_POINTS_WORDS]; /* four LDRs' points, as RADIO_POINTS_* says */
 } radio_points_t;
 
@@ -199,6 +224,7 @@ typedef struct {
         radio_estimate_reply_t estimate_reply;
         radio_goto_t go;
         radio_goto_reply_t goto_reply;
+        radio_track_reply_t track_reply;
     } u;
 } radio_msg_t;
 
@@ -212,7 +238,7 @@ typedef enum {
 } radio_result_t;
 
 /* A request as the scanner builds it: SAMPLE_REQUEST's value is the frame, CALIBRATE's the step,
- * ESTIMATE's the estimator | valid << 8; DRIVE's body is `drive`, GOTO_STEP's `go`, POINTS_*'s the words `points`
+ * ESTIMATE's the estimator | valid << 8, TRACK_STEP's the pattern | frame << 8; DRIVE's body is `drive`, GOTO_STEP's `go`, POINTS_*'s the words `points`
  * points at (the caller's: a request on the stack stays small on the exchange's deep path). */
 typedef struct {
     uint8_t type;

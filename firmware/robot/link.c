@@ -9,6 +9,7 @@
 #include "pose.h"
 #include "radio_proto.h"
 #include "servo.h"
+#include "track.h"
 #include "watchdog.h"
 
 #include <stdbool.h>
@@ -90,6 +91,8 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
         reply->type = RADIO_MSG_POINTS_REPLY;
     } else if (request->type == RADIO_MSG_ESTIMATE) {
         pose_estimate(&request->u.estimate, &reply->u.estimate_reply);
+        if (pose_last())
+            track_acquire(pose_last()); /* a cold fix: tracking starts from it (robot/track.h) */
         reply->type = RADIO_MSG_ESTIMATE_REPLY;
     } else if (request->type == RADIO_MSG_DRIVE) {
         radio_drive_t d = request->u.drive;
@@ -97,6 +100,9 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
         pose_forget(); /* it moves: the estimate held is not where it will be */
         goto_forget();
         reply->type = RADIO_MSG_DRIVE_REPLY;
+    } else if (request->type == RADIO_MSG_TRACK_STEP) {
+        track_step(request->u.sample_request.frame, &reply->u.track_reply);
+        reply->type = RADIO_MSG_TRACK_REPLY;
     } else if (request->type == RADIO_MSG_GOTO_STEP) {
         goto_step(&request->u.go, &reply->u.goto_reply);
         reply->type = RADIO_MSG_GOTO_REPLY;

@@ -19,6 +19,13 @@ void pose_init(void)
     for (uint8_t k = 0; k < EST_MAX_SENSORS; k++)
         est_ring_point(&ring, k, &ring_points[k]);
 }
+est_ring_t pose_ring(void)
+{
+    est_ring_t ring = est_ring_board();
+    ring.points = ring_points;
+    return ring;
+}
+
 static uint8_t held_halves; /* bit h: held[h] arrived since the robot's reset */
 
 void pose_hold_points(uint8_t half, const radio_points_t *points)
@@ -46,8 +53,7 @@ static bool point_of(uint8_t k, est_input_t *in)
 static est_status_t run(const radio_estimate_t *request, est_result_t *fix)
 {
     est_input_t in;
-    est_ring_t ring = est_ring_board();
-    ring.points = ring_points;
+    est_ring_t ring = pose_ring();
     memset(fix, 0, sizeof *fix);
     est_input_clear(&in);
     if (request->estimator >= RADIO_EST_COUNT || (request->valid >> EST_MAX_SENSORS) != 0)

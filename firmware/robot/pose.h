@@ -24,6 +24,9 @@
  * every ESTIMATE (they were most of the rigid fit's time: 15.7 -> 8.7 ms on the rev-a robot). */
 void pose_init(void);
 
+/* The board's ring with its points in the robot frame (made by pose_init). */
+est_ring_t pose_ring(void);
+
 /* POINTS_LOW (half 0) or POINTS_HIGH (half 1): hold these four LDRs' points. */
 void pose_hold_points(uint8_t half, const radio_points_t *points);
 

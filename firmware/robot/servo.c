@@ -15,9 +15,7 @@
 #error "robot: the board must name servo_left, servo_right and give [robot.drive]"
 #endif
 
-#define SERVO_PRESCALER 8UL
 #define SERVO_CS ((uint8_t)_BV(CS11)) /* Table 16-5: clkI/O / 8 */
-#define SERVO_TICKS_PER_US ((unsigned long)(F_CPU) / SERVO_PRESCALER / 1000000UL)
 _Static_assert(SERVO_TICKS_PER_US * SERVO_PRESCALER * 1000000UL == (unsigned long)(F_CPU),
                "servo: F_CPU / 8 must be a whole number of ticks per µs");
 #define SERVO_FRAME_TICKS ((unsigned long)BOARD_DRIVE_FRAME_US * SERVO_TICKS_PER_US)
@@ -41,6 +39,19 @@ static volatile uint16_t then_frames;             /* ... and frames, taken when 
 static volatile uint8_t silence_left;             /* frame starts left before the silence stop */
 static volatile bool next_frame;                  /* the next frame start sends pulses */
 static uint16_t frame_start;
+/* Odometry (servo_odometry): per wheel, the pulse's offset beyond the dead band, ticks, summed over the
+ * frames begun since the last read (forward positive). */
+static volatile int32_t odo_left, odo_right;
+
+#define SERVO_DEAD_BAND_TICKS ((int16_t)(BOARD_DRIVE_DEAD_BAND_US * SERVO_TICKS_PER_US))
+
+/* An offset in ticks with the dead band taken off: the part the speed is linear in (servo.h). */
+static int16_t beyond_dead_band(int16_t ticks)
+{
+    return ticks > SERVO_DEAD_BAND_TICKS    ? (int16_t)(ticks - SERVO_DEAD_BAND_TICKS)
+           : ticks < -SERVO_DEAD_BAND_TICKS ? (int16_t)(ticks + SERVO_DEAD_BAND_TICKS)
+                                            : 0;
+}
 
 static void servo_stop(void)
 {
@@ -77,6 +88,8 @@ ISR(TIMER1_COMPA_vect)
         frame_start = OCR1A;
         OCR1A = (uint16_t)(frame_start + left_ticks);
         phase = PHASE_LEFT;
+        odo_left += beyond_dead_band((int16_t)(left_ticks - SERVO_NEUTRAL_TICKS));
+        odo_right += beyond_dead_band((int16_t)(SERVO_NEUTRAL_TICKS - right_ticks)); /* mirrored */
         frames_left--;
         silence_left--;
         next_frame = frames_left != 0 && silence_left != 0;
@@ -158,4 +171,14 @@ void servo_run(const servo_segment_t *first, const servo_segment_t *then)
 bool servo_running(void)
 {
     return running;
+}
+
+void servo_odometry(int32_t *left, int32_t *right)
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        *left = odo_left;
+        *right = odo_right;
+        odo_left = 0;
+        odo_right = 0;
+    }
 }

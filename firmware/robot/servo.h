@@ -23,6 +23,10 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+/* Timer1 at clkI/O / 8: the unit of the pulse widths and of servo_odometry. */
+#define SERVO_PRESCALER 8UL
+#define SERVO_TICKS_PER_US ((unsigned long)(F_CPU) / SERVO_PRESCALER / 1000000UL)
+
 /* Both servo pins driven low (no pulses: the servos are unpowered). */
 void servo_init(void);
 
@@ -44,6 +48,12 @@ void servo_run(const servo_segment_t *first, const servo_segment_t *then);
 
 /* The scanner was heard (any accepted request): the silence timer starts again. */
 void servo_heard(void);
+
+/* Odometry: per wheel, the sum over the frames begun since the last call of the pulse's offset beyond
+ * the dead band, in Timer1 ticks (SERVO_TICKS_PER_US a µs of offset) times frames; forward positive. Read and cleared. What it leaves out: the
+ * wheels' lag (the board's tau_ms: ~tau of full speed behind at a start, as much ahead at the stop) and
+ * the last pulse held until frame_max; slip and a mismatch of the two servos are not known to it. */
+void servo_odometry(int32_t *left, int32_t *right);
 
 /* Is the pulse train running? */
 bool servo_running(void);

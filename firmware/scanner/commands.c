@@ -11,6 +11,7 @@
  *   DRIVE left right ms, STOP                        the robot's wheels (scanner/radio_commands.h)
  *   LOC [strategy] [estimator] [TRACE]               one fix (scanner/locate.h)
  *   GOTO x y [tolerance]                             the robot to a point, closed loop (scanner/goto.h)
+ *   TRACK n                                          n frames of tracking, a pose line each (scanner/track.h)
  *   REFRESH -> OK REFRESH hz=<refresh rate> phases=<n> phase_us=<phase period> cycles=<CPU cycles
  *              per phase> timer=2 prescaler=<N> top=<OCR2A> refreshes=<refreshes since reset>
  *
@@ -44,6 +45,7 @@
 #include "display.h"
 #include "frame.h"
 #include "goto.h"
+#include "track.h"
 #include "hostproto.h"
 #include "locate.h"
 #include "radio.h"
@@ -240,6 +242,7 @@ static const hostproto_command_t commands[] PROGMEM = {
     { "DRIVE", radio_cmd_drive },
     { "STOP", radio_cmd_stop },
     { "GOTO", goto_cmd },
+    { "TRACK", track_cmd },
 };
 #define COMMAND_COUNT (sizeof commands / sizeof commands[0])
 _Static_assert(COMMAND_COUNT <= UINT8_MAX, "too many commands for the dispatcher");

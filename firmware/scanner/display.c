@@ -364,3 +364,11 @@ uint32_t display_refreshes(void)
     }
     return n;
 }
+
+void display_blank(void)
+{
+    frame_t off;
+    frame_clear(&off);
+    display_show(&off);
+    display_sync();
+}

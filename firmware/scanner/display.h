@@ -63,6 +63,8 @@ void display_show(const frame_t *frame);
  * then carries its (at most 8) LEDs continuously: the same current per output as multiplexed. */
 #define DISPLAY_ALL_PHASES 0xFFu
 void display_show_held(const frame_t *frame, uint8_t phase);
+/* Every LED off, on display when this returns. */
+void display_blank(void);
 /* The decoder phase (output Y) whose column sink serves column col. */
 uint8_t display_phase_of_column(uint8_t col);
 /* Sinks off: from the next tick the 74HC138 stays disabled (E3 low, every Y high), so no column

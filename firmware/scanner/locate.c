@@ -135,20 +135,6 @@ static bool parse(hostproto_args_t *args, locate_request_t *req)
     return true;
 }
 
-/* value rounded to 1/scale (scale 100 or 1000: two or three decimals), signed. */
-static void put_fixed(float value, float scale)
-{
-    int32_t scaled = (int32_t)lroundf(value * scale);
-    uint32_t magnitude = scaled < 0 ? (uint32_t)(-scaled) : (uint32_t)scaled;
-    uint32_t unit = (uint32_t)scale;
-    if (scaled < 0)
-        hostproto_put_char('-');
-    hostproto_put_u32(magnitude / unit);
-    hostproto_put_char('.');
-    for (uint32_t digit = unit / 10u; digit > 0; digit /= 10u)
-        hostproto_put_char((char)('0' + (magnitude % (digit * 10u)) / digit));
-}
-
 /* The pattern as SHOW BITS hex: digit i = LEDs 4i (its MSB) .. 4i+3. */
 static void put_pattern(const frame_t *pattern)
 {
@@ -180,14 +166,6 @@ static void put_frame_line(uint16_t frame, uint8_t bits, const frame_t *pattern)
 static void radio_failed(radio_outcome_t outcome)
 {
     hostproto_error_P(PSTR("RADIO"), outcome == RADIO_DEAD ? PSTR("dead") : PSTR("no-reply"));
-}
-
-static void blank_floor(void)
-{
-    frame_t off;
-    frame_clear(&off);
-    display_show(&off);
-    display_sync();
 }
 
 typedef enum {
@@ -225,12 +203,12 @@ static scan_end_t show_and_sample(const frame_t *pattern, locate_showing_t how, 
     cost->radio_us += reply->t_us;
     cost->retries = (uint16_t)(cost->retries + reply->retries);
     if (outcome != RADIO_DONE) {
-        blank_floor();
+        display_blank();
         radio_failed(outcome);
         return SCAN_FAILED;
     }
     if (recalibrate_lost(reply->cal)) { /* its lit bits are not the calibrated decision */
-        blank_floor();
+        display_blank();
         return SCAN_ROBOT_RESET;
     }
     return SCAN_DONE;
@@ -285,7 +263,7 @@ static scan_end_t scan(const locate_request_t *req, radio_stopwatch_t *sw, locat
         for (uint8_t k = 0; k < SEARCH_SENSORS; k++)
             late.check_levels[k][c] = reply.raw[k];
     }
-    blank_floor();
+    display_blank();
     return SCAN_DONE;
 }
 
@@ -347,9 +325,9 @@ static void put_sensors(const search_result_t *res, points_rule_t rule, uint8_t 
         uint16_t n, sum_col, sum_row;
         if ((valid & (1u << k)) && points_of_sensor(sn, rule, &n, &sum_col, &sum_row)) {
             hostproto_put_lit(" x=");
-            put_fixed((float)sum_col / (float)n, LOCATE_MILLI);
+            hostproto_put_fixed((float)sum_col / (float)n, LOCATE_MILLI);
             hostproto_put_lit(" y=");
-            put_fixed((float)sum_row / (float)n, LOCATE_MILLI);
+            hostproto_put_fixed((float)sum_row / (float)n, LOCATE_MILLI);
         }
         hostproto_end();
     }
@@ -379,7 +357,7 @@ static bool verify_leds(const est_result_t *fix, const check_findings_t *finding
         hostproto_error_P(PSTR("ROBOT"), PSTR("reset"));
     if (end != SCAN_DONE)
         return false;
-    blank_floor();
+    display_blank();
     radio_stopwatch_wait_until(sw, radio_stopwatch_us(sw) + VERIFY_HOLD_US);
     return true;
 }
@@ -414,9 +392,9 @@ static void put_findings(const check_findings_t *f, const est_result_t *fix)
         if (fix) {
             geo_vec_t p = est_sensor_position(&ring, fix, k);
             hostproto_put_lit(" x=");
-            put_fixed(p.x, LOCATE_MILLI);
+            hostproto_put_fixed(p.x, LOCATE_MILLI);
             hostproto_put_lit(" y=");
-            put_fixed(p.y, LOCATE_MILLI);
+            hostproto_put_fixed(p.y, LOCATE_MILLI);
         }
         hostproto_end();
     }
@@ -517,18 +495,18 @@ static bool locate_run(const locate_request_t *req, bool as_fix)
         hostproto_begin_ok("LOC");
     }
     hostproto_put_lit(" x=");
-    put_fixed(fix.x, LOCATE_MILLI);
+    hostproto_put_fixed(fix.x, LOCATE_MILLI);
     hostproto_put_lit(" y=");
-    put_fixed(fix.y, LOCATE_MILLI);
+    hostproto_put_fixed(fix.y, LOCATE_MILLI);
     hostproto_put_lit(" th=");
     if (fix.has_heading)
-        put_fixed(fix.heading_deg, LOCATE_CENTI);
+        hostproto_put_fixed(fix.heading_deg, LOCATE_CENTI);
     else
         hostproto_put_char('-');
     hostproto_put_lit(" est=");
     hostproto_put_str_P((const char *)pgm_read_ptr(&estimator_names[req->estimator]));
     hostproto_put_lit(" res=");
-    put_fixed(fix.residual, LOCATE_MILLI);
+    hostproto_put_fixed(fix.residual, LOCATE_MILLI);
     hostproto_put_lit(" frames=");
     hostproto_put_u32(res->frames);
     hostproto_put_lit(" checks=");

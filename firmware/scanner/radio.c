@@ -339,3 +339,14 @@ radio_outcome_t radio_estimate(uint8_t estimator, uint8_t valid, radio_estimate_
         *out = slot.msg.u.estimate_reply;
     return outcome;
 }
+
+radio_outcome_t radio_track(uint16_t value, radio_track_reply_t *out)
+{
+    radio_request_t request = { .type = RADIO_MSG_TRACK_STEP, .value = value };
+    radio_slot_t slot;
+    uint16_t retries;
+    uint32_t t_us;
+    radio_outcome_t outcome = exchange(&request, RADIO_MSG_TRACK_REPLY, &slot, accept_any, &retries, &t_us);
+    *out = slot.msg.u.track_reply;
+    return outcome;
+}

@@ -93,6 +93,10 @@ radio_outcome_t radio_send_points(const radio_points_t points[2], uint16_t *retr
 radio_outcome_t radio_estimate(uint8_t estimator, uint8_t valid, radio_estimate_reply_t *out, uint16_t *retries,
                                uint32_t *t_us);
 
+/* TRACK_STEP with value (the pattern shown | the frame's number << 8, radio_proto.h): the robot samples,
+ * fixes or checks its track and says what to show next (robot/track.h); *out its reply. */
+radio_outcome_t radio_track(uint16_t value, radio_track_reply_t *out);
+
 uint16_t radio_session(void);
 
 /* Host PAIR: store the pair's new key (common/pairing.h) and start over at session 1. */

@@ -18,14 +18,18 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from ledloc.board import firmware
 from ledloc.board.description import Board
 from ledloc.host.client import Reply, ScannerClient
 from ledloc.testing.examples import examples
 
 LINE_MAX = 96            # bytes before "\n" ("\r" excluded), checksum included
 PRINTABLE = (0x20, 0x7E)  # the only bytes a line may contain
+COMMANDS_C = "firmware/scanner/commands.c"
 COMMANDS = ("ID", "STAT")  # the argument-less commands, whose every line this suite can predict
-ARGUMENT_COMMANDS = ("SHOW", "LOC")  # docs/architecture.md's commands with arguments: not modelled here
+# Every command the scanner knows (its dispatch table): the others' arguments are not modelled here.
+ARGUMENT_COMMANDS = tuple(name for name in re.findall(r'\{ "([A-Z]+)", \w+ \}', firmware.source(COMMANDS_C))
+                          if name not in COMMANDS)
 BITS_PER_CHAR = 10       # 8N1: start bit, 8 data bits, stop bit
 SEMVER = re.compile(r"\d+\.\d+\.\d+")
 WIRE_LINE = re.compile(rb"(?P<text>[\x20-\x7e]*)\*(?P<hh>[0-9A-F]{2})\r\n")
