@@ -20,6 +20,7 @@
 #define TRACK_AXES 2u
 #define TRACK_SHIFT_MAX 2      /* an LDR's place is searched within 2 lines of its prediction ... */
 #define TRACK_STEPS_PER_LINE 4 /* ... in quarters of a line */
+#define TRACK_EDGE_HALVINGS 4  /* then its edge to a 64th */
 #define TRACK_PLANE_OF(value) ((uint8_t)((value) & 0xFFu))
 
 /* Wheel travel per odometry unit (servo_odometry: a tick of offset for one frame), mm: the no-load
@@ -95,11 +96,22 @@ static __attribute__((noinline)) track_pose_t back_to(const track_pose_t *now, c
                            track.pose.th - (now->th - then->th) };
 }
 
-static geo_vec_t sensor_at(const est_ring_t *ring, const track_pose_t *p, uint8_t k)
+/* A pose with its heading's cosine and sine, taken once for all eight LDRs. */
+typedef struct {
+    geo_vec_t at;
+    float c, s;
+} track_placed_t;
+
+static track_placed_t placed(const track_pose_t *p)
+{
+    return (track_placed_t){ geo_vec(p->x, p->y), cosf(p->th), sinf(p->th) };
+}
+
+static geo_vec_t sensor_at(const est_ring_t *ring, const track_placed_t *p, uint8_t k)
 {
     geo_vec_t q;
     est_ring_point(ring, k, &q);
-    return geo_add(geo_vec(p->x, p->y), geo_rotate_cs(q, cosf(p->th), sinf(p->th)));
+    return geo_add(p->at, geo_rotate_cs(q, p->c, p->s));
 }
 
 static float axis_of(geo_vec_t v, uint8_t axis)
@@ -118,19 +130,26 @@ static int16_t nearest(float v)
  * TRACK_SHIFT_MAX lines. Both frames' stripes, shifted by the motion, meet in one interval per period of
  * 4 (two frames a quarter period apart make it one line long, less apart up to one and a half), so the
  * offsets that fit form one run within the window; none, or two runs: false. */
+/* Does LDR k, offset by o from its predicted place along axis (now), see in both code frames what they
+ * showed there? */
+static bool fits_at(uint8_t k, uint8_t axis, float now, const geo_vec_t at[2], float o)
+{
+    int16_t line = nearest(now + o);
+    bool fits = line >= 0 && line < axis_lines[axis];
+    for (uint8_t j = 0; j < 2u && fits; j++) {
+        const track_sample_t *sample = &track.sample[axis][j];
+        fits = track_pattern_lit(sample->plane, nearest(axis_of(at[j], axis) + o)) == ((sample->bits >> k) & 1u);
+    }
+    return fits;
+}
+
 static __attribute__((noinline)) bool offset_of(uint8_t k, uint8_t axis, float now, const geo_vec_t at[2],
                                                 float *offset)
 {
     int8_t best = 0, runs = 0;
     bool in_run = false, found = false;
     for (int8_t i = -TRACK_SHIFT_MAX * TRACK_STEPS_PER_LINE; i <= TRACK_SHIFT_MAX * TRACK_STEPS_PER_LINE; i++) {
-        float o = (float)i / (float)TRACK_STEPS_PER_LINE;
-        int16_t line = nearest(now + o);
-        bool fits = line >= 0 && line < axis_lines[axis];
-        for (uint8_t j = 0; j < 2u && fits; j++) {
-            const track_sample_t *sample = &track.sample[axis][j];
-            fits = track_pattern_lit(sample->plane, nearest(axis_of(at[j], axis) + o)) == ((sample->bits >> k) & 1u);
-        }
+        bool fits = fits_at(k, axis, now, at, (float)i / (float)TRACK_STEPS_PER_LINE);
         if (fits && !in_run)
             runs++;
         in_run = fits;
@@ -139,7 +158,15 @@ static __attribute__((noinline)) bool offset_of(uint8_t k, uint8_t axis, float n
             found = true;
         }
     }
-    *offset = (float)best / (float)TRACK_STEPS_PER_LINE;
+    /* The run's edge nearest the prediction, to 1 / (STEPS_PER_LINE * 2^TRACK_EDGE_HALVINGS) of a line:
+     * a fix that moves the prediction by whole steps would push it past the edge, and the next fix back. */
+    float in = (float)best / (float)TRACK_STEPS_PER_LINE;
+    float out = (float)(best - (best > 0) + (best < 0)) / (float)TRACK_STEPS_PER_LINE;
+    for (uint8_t h = 0; best != 0 && h < TRACK_EDGE_HALVINGS; h++) {
+        float mid = 0.5f * (in + out);
+        *(fits_at(k, axis, now, at, mid) ? &in : &out) = mid;
+    }
+    *offset = in;
     return runs == 1;
 }
 
@@ -147,14 +174,16 @@ static __attribute__((noinline)) bool offset_of(uint8_t k, uint8_t axis, float n
 static __attribute__((noinline)) bool fix(radio_track_reply_t *reply)
 {
     est_ring_t ring = pose_ring();
-    track_pose_t then[TRACK_AXES][2];
+    track_placed_t then[TRACK_AXES][2], here = placed(&track.pose);
     for (uint8_t axis = 0; axis < TRACK_AXES; axis++)
-        for (uint8_t j = 0; j < 2u; j++)
-            then[axis][j] = back_to(&track.odo, &track.sample[axis][j].odo);
+        for (uint8_t j = 0; j < 2u; j++) {
+            track_pose_t back = back_to(&track.odo, &track.sample[axis][j].odo);
+            then[axis][j] = placed(&back);
+        }
     est_input_t in;
     est_input_clear(&in);
     for (uint8_t k = 0; k < EST_MAX_SENSORS; k++) {
-        geo_vec_t now = sensor_at(&ring, &track.pose, k);
+        geo_vec_t now = sensor_at(&ring, &here, k);
         float offset[TRACK_AXES];
         bool decided = true;
         for (uint8_t axis = 0; axis < TRACK_AXES; axis++) {
@@ -201,8 +230,9 @@ static __attribute__((noinline)) bool check(uint8_t plane, uint8_t lit)
     est_ring_t ring = pose_ring();
     uint8_t axis = plane & 1u;
     int8_t score = 0;
+    track_placed_t here = placed(&track.pose);
     for (uint8_t k = 0; k < EST_MAX_SENSORS; k++) {
-        float v = axis_of(sensor_at(&ring, &track.pose, k), axis);
+        float v = axis_of(sensor_at(&ring, &here, k), axis);
         bool expected = track_pattern_lit(plane, nearest(v));
         if (track_pattern_lit(plane, nearest(v - TRACK_CHECK_MARGIN_PITCH)) != expected
             || track_pattern_lit(plane, nearest(v + TRACK_CHECK_MARGIN_PITCH)) != expected)

@@ -6,6 +6,7 @@
 #include "locate.h"
 #include "nrf24.h"
 #include "radio.h"
+#include "radio_time.h"
 #include "recalibrate.h"
 
 #include <stdbool.h>
@@ -223,4 +224,30 @@ void radio_cmd_stop(hostproto_args_t *args)
 {
     if (hostproto_args_end(args))
         drive_send(0, 0, 0, PSTR("STOP")); /* neutral, 0 ms */
+}
+
+/* A SAMPLE at least this often. It is taken when the robot receives it, at the latest one radio budget
+ * after it is sent, and the robot stops one servo frame early at worst (robot/servo.h): both must fit
+ * the silence timeout. */
+#define RADIO_KEEPALIVE_MS ((uint16_t)(BOARD_DRIVE_SILENCE_TIMEOUT_MS / 2u))
+#define RADIO_KEEPALIVE_US ((uint32_t)RADIO_KEEPALIVE_MS * 1000UL)
+_Static_assert(RADIO_KEEPALIVE_US + RADIO_ATTEMPTS * RADIO_REPLY_TIMEOUT_US + BOARD_DRIVE_FRAME_US
+                   < (uint32_t)BOARD_DRIVE_SILENCE_TIMEOUT_MS * 1000UL,
+               "the keepalive must reach the robot within its silence timeout");
+
+bool radio_cmd_keep_alive(uint16_t ms)
+{
+    for (;;) {
+        uint16_t now = ms < RADIO_KEEPALIVE_MS ? ms : RADIO_KEEPALIVE_MS;
+        radio_time_wait_us(now * 1000UL);
+        ms = (uint16_t)(ms - now);
+        if (ms == 0)
+            return true;
+        radio_reply_t reply;
+        radio_outcome_t outcome = radio_sample(0, &reply);
+        if (outcome != RADIO_DONE) {
+            radio_cmd_error(outcome);
+            return false;
+        }
+    }
 }

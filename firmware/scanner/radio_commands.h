@@ -78,6 +78,11 @@ void radio_cmd_error(radio_outcome_t outcome);
 /* True when a radio key is stored; else false after ERR RADIO unpaired (nothing may be sent). */
 bool radio_cmd_paired(void);
 
+/* Wait ms while the robot drives (GOTO's legs, TRACK's frames): a SAMPLE every half silence timeout, so
+ * that it keeps hearing the scanner (robot/servo.h); the exchanges' own time adds to the wait. False
+ * after ERR RADIO. Not inlined: the sample's reply is in a frame of its own, off the caller's. */
+bool radio_cmd_keep_alive(uint16_t ms) __attribute__((noinline));
+
 /* SHOW calls this for every frame it puts on display: the next SAMPLE's default frame number. */
 uint16_t radio_cmd_frame_shown(void);
 

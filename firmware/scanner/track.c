@@ -40,7 +40,10 @@ static __attribute__((noinline)) bool step(uint8_t plane, radio_track_reply_t *r
                     frame_set_index(&pattern, FRAME_LED_INDEX(r, c));
         display_show_held(&pattern, DISPLAY_ALL_PHASES);
         display_sync();
-        radio_time_wait_us(FRAME_HOLD_US);
+        if (!radio_cmd_keep_alive(FRAME_HOLD_MS)) { /* a hold longer than half the robot's silence timeout */
+            display_blank();
+            return false;
+        }
     }
     radio_stopwatch_t sw;
     radio_stopwatch_start(&sw);
