@@ -15,20 +15,20 @@ import bisect
 import math
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ledloc.board.description import Board
 from ledloc.emu.bench import NS_PER_S, Bench, to_ns
 from ledloc.host.client import BITS_PER_CHAR, LINE_END, ScannerClient
-from ledloc.host.locate import MS_PER_S
+from ledloc.host.locate import DEFAULT_STRATEGY, MS_PER_S, locate, recovery_budget_s
 from ledloc.host.route import FULL_TURN_DEG, Route
-from ledloc.host.track import FIX, LOST, Track, TrackLine, lines_max, track, track_budget_s
+from ledloc.host.track import FIX, LINES_MAX, LOST, TrackLine, exchange_s, track, track_budget_s
 from ledloc.reference.geometry import Pose, heading_error_deg
 
 RECORD_STEP_NS = 2_000_000  # the true pose sampled every 2 ms simulated: 0.01 pitch apart at 5 pitch/s
-NS_PER_US = 1000
+US_PER_S = 1e6
 P95 = 95
 ROBOT = "robot"
 
@@ -160,22 +160,23 @@ class Tracked:
 @dataclass
 class TrackRun:
     """A route's whole run: every tracked line, the cold fix's device time, the device time the
-    TRACK commands took, and the status (``ok`` or the ERR that ended it)."""
+    TRACK commands took, the refixes, and the status (``ok`` or why it ended early)."""
 
     route: Route
     tracked: list[Tracked] = field(default_factory=list)
-    #: The first lines of `tracked`: the acquisition's (the cold fix at rest, before the route).
-    acquisition_lines: int = 0
+    #: The LOC that started the track, at rest before the route: its device time (``t_us``).
     cold_fix_s: float | None = None
+    #: The robot fixed again (stopped, LOC) after it held no track.
+    refixes: int = 0
     tracking_s: float = 0.0
     status: str = "ok"
     terminal: str = ""
 
     def summary(self) -> dict[str, float | int | None]:
-        """Over the route's lines (not the acquisition's): fixes_per_s, ``fix`` lines per second of
-        the TRACK commands' device time; the p95 errors over the measured lines (``fix`` and
-        ``check``) against the true pose; the lost lines."""
-        lines = self.tracked[self.acquisition_lines:]
+        """fixes_per_s: ``fix`` lines per second of the TRACK commands' device time (not the LOCs');
+        the p95 errors over the measured lines (``fix`` and ``check``) against the true pose; the lost
+        lines."""
+        lines = self.tracked
         measured = [t for t in lines if t.line.measured and t.true is not None]
         errors = [t.error_pitch for t in measured]
         headings = [t.heading_error_deg for t in measured]
@@ -187,6 +188,7 @@ class TrackRun:
             "lost": sum(t.line.status == LOST for t in lines),
             "lines": len(lines),
             "measured": sum(t.line.measured for t in lines),
+            "refixes": self.refixes,
             "cold_fix_s": self.cold_fix_s,
             "tracking_s": self.tracking_s,
         }
@@ -198,64 +200,78 @@ def lines_for(seconds: float, frame_hold_s: float) -> int:
 
 
 def drive_budget_s(board: Board) -> float:
-    """A DRIVE's reply: its radio exchange at the full retry budget, and the host reply budget."""
-    r = board.radio
-    return (r.request_attempts * r.reply_timeout_ms + board.timing.host_reply_budget_ms) / MS_PER_S
+    """A DRIVE's or a STOP's reply: its radio exchange at the full retry budget, and the host reply
+    budget."""
+    return exchange_s(board) + board.timing.host_reply_budget_ms / MS_PER_S
 
 
 def run_route(client: ScannerClient, times: LineTimes, board: Board, route: Route, frame_hold_s: float,
               bench: Bench | None = None) -> TrackRun:
     """Drive `route` and track it. `client` must read through `times`. On the emulated bench (`bench`)
-    the robot is put at the route's start and every line gets its true pose. First one TRACK line
-    with the robot at rest (the cold fix: `cold_fix_s`), then each segment's DRIVE and as many TRK lines
-    as cover it (:func:`lines_for`), in TRACKs of at most TRACK_LINES_MAX lines. It ends at the first
-    TRACK that does not end OK (`status`)."""
+    the robot is put at the route's start and every line gets its true pose. First a LOC with the robot
+    at rest (the cold fix that starts the track: `cold_fix_s`), then each segment's DRIVE and TRACKs of
+    as many lines as cover what is left of it (:func:`lines_for`). When the robot holds no track (a lost
+    line, ``ERR TRACK lost``; or none, ``ERR TRACK no-track``) it is stopped, fixed again at rest (LOC)
+    and driven on for the frames of its segment it had not driven (`refixes`). The run ends at the
+    first reply that is not OK otherwise (`status`), or a LOC that does not fix."""
     run = TrackRun(route)
+    d = board.drive
     recorder = None
+    clock = getattr(times, "clock", _monotonic)
     if bench is not None:
         bench.drive.set_pose(route.start.x, route.start.y, route.start.heading_deg)
-        counts = [lines_for(step.span_s(board.drive), frame_hold_s) for step in route.steps]
-        bound_s = (track_budget_s(board, 1, frame_hold_s) + len(route.steps) * drive_budget_s(board)
-                   + sum(track_budget_s(board, min(c, lines_max()), frame_hold_s)
-                         * math.ceil(c / lines_max()) for c in counts))
+        lines = [lines_for(step.span_s(d), frame_hold_s) for step in route.steps]
+        fix_s = recovery_budget_s(board, DEFAULT_STRATEGY, frame_hold_s, 0)
+        # every line may be lost, each loss a STOP, a LOC and a DRIVE
+        bound_s = (fix_s + len(route.steps) * drive_budget_s(board)
+                   + sum(track_budget_s(board, n, frame_hold_s) for n in lines)
+                   + sum(lines) * (fix_s + 2 * drive_budget_s(board)
+                                   + track_budget_s(board, 0, frame_hold_s)))
         recorder = PoseRecorder(bench, bench.now_ns + to_ns(bound_s))
         recorder.start()
-    clock = getattr(times, "clock", _monotonic)
     origin = clock()
 
-    def tracked(n: int) -> Track | None:
-        times.clear()
-        started = clock()
-        result = track(client, board, n, frame_hold_s)
-        run.tracking_s += clock() - started
-        for line in result.lines:
-            t_first = times.first_byte_s[line.line_index]
-            t_fix = t_first - line.age_us / (NS_PER_S / NS_PER_US)
-            true = recorder.pose_at(round(t_fix * NS_PER_S)) if recorder is not None else None
-            run.tracked.append(Tracked(line, t_fix - origin, true))
-        if not result.ok:
-            run.status, run.terminal = result.status, result.terminal
-            return None
-        return result
-
-    first = tracked(1)
-    if first is None:
+    def ended(status: str, terminal: str) -> TrackRun:
+        run.status, run.terminal = status, terminal
         return run
-    if first.cold_fixes and first.cold_fixes[0].scan_us is not None:
-        run.cold_fix_s = first.cold_fixes[0].scan_us / 1e6
-    run.tracking_s = 0.0  # the acquisition is the cold fix's figure, not tracking's
-    run.acquisition_lines = len(run.tracked)
+
+    def drove(command: str) -> bool:
+        reply = client.command(command, timeout=drive_budget_s(board))
+        if not reply.ok:
+            ended(" ".join(reply.words[1:]), reply.terminal)
+        return reply.ok
+
+    fix = locate(client, board, frame_hold_s=frame_hold_s)
+    if not fix.ok:
+        return ended(fix.status, fix.terminal)
+    run.cold_fix_s = None if fix.scan_us is None else fix.scan_us / US_PER_S
     for step in route.steps:
-        command = step.command(board.drive)
-        if command is not None:
-            reply = client.command(command, timeout=drive_budget_s(board))
-            if not reply.ok:
-                run.status, run.terminal = " ".join(reply.words[1:]), reply.terminal
-                return run
-        left = lines_for(step.span_s(board.drive), frame_hold_s)
-        while left > 0:
-            n = min(left, lines_max())
-            if tracked(n) is None:
-                return run
-            left -= n
+        command = step.command(d)
+        begun = clock()
+        if command is not None and not drove(command):
+            return run
+        while (left_s := step.span_s(d) - (clock() - begun)) > 0:
+            times.clear()
+            started = clock()
+            result = track(client, board, min(lines_for(left_s, frame_hold_s), LINES_MAX), frame_hold_s)
+            run.tracking_s += clock() - started
+            for line in result.lines:
+                t_fix = times.first_byte_s[line.line_index] - line.age_us / US_PER_S
+                true = recorder.pose_at(round(t_fix * NS_PER_S)) if recorder is not None else None
+                run.tracked.append(Tracked(line, t_fix - origin, true))
+            if result.needs_fix:
+                run.refixes += 1
+                if command is not None and not drove("STOP"):
+                    return run
+                driven_frames = math.floor((clock() - begun) * US_PER_S / d.frame_us)
+                fix = locate(client, board, frame_hold_s=frame_hold_s)
+                if not fix.ok:
+                    return ended(fix.status, fix.terminal)
+                step = replace(step, frames=max(0, step.frames - driven_frames),
+                               rest_s=max(0.0, step.rest_s - (clock() - begun)))
+                command, begun = step.command(d), clock()
+                if command is not None and not drove(command):
+                    return run
+            elif not result.ok:
+                return ended(result.status, result.terminal)
     return run
