@@ -12,7 +12,8 @@ floor's middle row (``start 2.5 <middle> 0``, ``line 10``), ``circle`` the built
 the floor's centre). fixes/s counts ``st=fix`` lines per second of the TRACK commands' device time; the
 p95 errors are over the measured lines (fix and check). The static figure: ``--static`` LOCs (default
 pipeline) at the default pose on one bench, their wall time over their simulated time. One run per
-figure (the bench is deterministic for a seed; the wall figures are of this machine, one sample each).
+figure (the bench is deterministic for a seed; the wall figures are of this machine, one sample each);
+the line at the first speed once more without the true-pose recorder (its 2 ms stops cost wall time).
 """
 
 from __future__ import annotations
@@ -43,12 +44,12 @@ def planned(board: Board, path: str, speed: float) -> Route:
     return straight(board, speed) if path == "line" else route(board, path, speed)
 
 
-def tracked(board: Board, path: str, speed: float, seed: int) -> dict:
+def tracked(board: Board, path: str, speed: float, seed: int, record: bool = True) -> dict:
     with emulated_scanner(board, seed=seed) as (bench, client):
         times = LineTimes(client.port, bench)
         sim0, wall0 = bench.now, time.perf_counter()
         run = run_route(ScannerClient(times, client.reply_timeout), times, board, planned(board, path, speed),
-                        Model.from_board(board).frame_hold_s(), bench)
+                        Model.from_board(board).frame_hold_s(), bench, record)
         wall, sim = time.perf_counter() - wall0, bench.now - sim0
     return {"path": path, "speed": speed, "status": run.status, **run.summary(), "wall_per_sim_s": wall / sim}
 
@@ -80,17 +81,20 @@ def main() -> None:
     rows = [tracked(board, path, float(speed), args.seed)
             for path in args.paths.split(",") for speed in args.speeds.split(",")]
     still = static(board, args.seed, args.static)
+    bare = tracked(board, "line", float(args.speeds.split(",")[0]), args.seed, record=False)
     if args.json:
-        print(json.dumps({"board": board.revision, "seed": args.seed, "tracking": rows, "static": still},
-                         indent=2))
+        print(json.dumps({"board": board.revision, "seed": args.seed, "tracking": rows, "static": still,
+                          "unrecorded_wall_per_sim_s": bare["wall_per_sim_s"]}, indent=2))
         return
     print(f"tracking on the emulated bench: {board.revision}, seed {args.seed}\n")
     print(f"{'path':<7} {'pitch/s':>7} {'status':<14} {'fixes/s':>7} {'err p95':>7} {'hdg p95':>7} "
-          f"{'lost':>4} {'lines':>5} {'cold fix s':>10} {'wall/sim':>8}")
+          f"{'lost':>4} {'refix':>5} {'lines':>5} {'cold fix s':>10} {'wall/sim':>8}")
     for r in rows:
         print(f"{r['path']:<7} {r['speed']:>7g} {r['status']:<14} {fmt(r['fixes_per_s'], '7.2f')} "
               f"{fmt(r['error_p95_pitch'], '7.3f')} {fmt(r['heading_p95_deg'], '7.2f')} {r['lost']:>4} "
-              f"{r['lines']:>5} {fmt(r['cold_fix_s'], '10.3f')} {r['wall_per_sim_s']:8.3f}")
+              f"{r['refixes']:>5} {r['lines']:>5} {fmt(r['cold_fix_s'], '10.3f')} {r['wall_per_sim_s']:8.3f}")
+    print(f"line at {bare['speed']:g} pitch/s without the true-pose recorder: "
+          f"{bare['wall_per_sim_s']:.3f} wall s per simulated s")
     print(f"static  LOC x {still['fixes']} ({still['localized']} localized): {still['fix_s']:.3f} s a fix "
           f"simulated, {still['wall_per_sim_s']:.3f} wall s per simulated s")
     print("\nerr p95: pitches, hdg p95: degrees, over the fix and check lines, against the true pose at each "

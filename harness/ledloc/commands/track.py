@@ -97,6 +97,7 @@ def draw(run: TrackRun, board: Board, path: Path) -> None:
     floor.set_ylabel("y (LED pitch, rows)")
     floor.legend(loc="upper right", fontsize=8, framealpha=0.9)
     floor.set_title(f"{board.revision}: {run.route.name} at {run.route.speed:g} pitch/s")
+    errors.set_ylim(bottom=0)
     errors.set_xlabel("t (s, the line's instant)")
     errors.set_ylabel("position error (pitch)")
     if known:

@@ -206,9 +206,10 @@ def drive_budget_s(board: Board) -> float:
 
 
 def run_route(client: ScannerClient, times: LineTimes, board: Board, route: Route, frame_hold_s: float,
-              bench: Bench | None = None) -> TrackRun:
+              bench: Bench | None = None, record: bool = True) -> TrackRun:
     """Drive `route` and track it. `client` must read through `times`. On the emulated bench (`bench`)
-    the robot is put at the route's start and every line gets its true pose. First a LOC with the robot
+    the robot is put at the route's start and every line gets its true pose (`record` False: none, to
+    time the bench without the recorder). First a LOC with the robot
     at rest (the cold fix that starts the track: `cold_fix_s`), then each segment's DRIVE and TRACKs of
     as many lines as cover what is left of it (:func:`lines_for`). When the robot holds no track (a lost
     line, ``ERR TRACK lost``; or none, ``ERR TRACK no-track``) it is stopped, fixed again at rest (LOC)
@@ -220,6 +221,7 @@ def run_route(client: ScannerClient, times: LineTimes, board: Board, route: Rout
     clock = getattr(times, "clock", _monotonic)
     if bench is not None:
         bench.drive.set_pose(route.start.x, route.start.y, route.start.heading_deg)
+    if bench is not None and record:
         lines = [lines_for(step.span_s(d), frame_hold_s) for step in route.steps]
         fix_s = recovery_budget_s(board, DEFAULT_STRATEGY, frame_hold_s, 0)
         # every line may be lost, each loss a STOP, a LOC and a DRIVE
