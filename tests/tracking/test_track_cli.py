@@ -9,6 +9,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ledloc.board import Board
@@ -43,6 +44,12 @@ def test_track_json_follows_the_line_and_the_png_draws_it(board: Board, tmp_path
     times = [f["t_s"] for f in fixes]
     assert times == sorted(times)
     assert out["summary"]["lost"] == sum(f["status"] == "lost" for f in fixes)
+    measured = [f for f in fixes if f["status"] in ("fix", "check")]  # docs/tracking.md: the measurements
+    assert len(measured) < len(fixes), "every TRACK begins warm"
+    assert out["summary"]["error_p95_pitch"] == pytest.approx(
+        np.percentile([f["error_pitch"] for f in measured], 95))
+    assert out["summary"]["heading_p95_deg"] == pytest.approx(
+        np.percentile([f["heading_error_deg"] for f in measured], 95))
     assert png.read_bytes().startswith(PNG_SIGNATURE)
     colours = png_colours(png)
     assert colour_pixels(colours, TRUE_COLOUR) > 0, "the true path"
