@@ -20,7 +20,11 @@
 #define TRACK_AXES 2u
 #define TRACK_SHIFT_MAX 2      /* an LDR's place is searched within 2 lines of its prediction ... */
 #define TRACK_STEPS_PER_LINE 4 /* ... in quarters of a line */
-#define TRACK_EDGE_HALVINGS 4  /* then its edge to a 64th */
+/* A decided LDR's place is moved at least this far inside the offsets that fit (not to their edge): the
+ * odometry's errors (slip) would keep a prediction at the edge, biased by the width of the run. Measured
+ * against 0 and half the run (the centre), 9 straight drives at 1 - 4 pitch/s: 0.25 had the least p95
+ * (docs/tracking.md). */
+#define TRACK_INSIDE_LINE 0.25f
 #define TRACK_PLANE_OF(value) ((uint8_t)((value) & 0xFFu))
 
 /* Wheel travel per odometry unit (servo_odometry: a tick of offset for one frame), mm: the no-load
@@ -124,49 +128,73 @@ static int16_t nearest(float v)
     return (int16_t)lroundf(v);
 }
 
-/* How far LDR k must be from its predicted place along axis (now) for what it saw in the axis's two code
- * frames to be what the patterns showed there, the motion since each frame (at[j]: where the prediction
- * puts it at frame j) taken into account: the least offset, in steps of 1 / TRACK_STEPS_PER_LINE within
- * TRACK_SHIFT_MAX lines. Both frames' stripes, shifted by the motion, meet in one interval per period of
- * 4 (two frames a quarter period apart make it one line long, less apart up to one and a half), so the
- * offsets that fit form one run within the window; none, or two runs: false. */
-/* Does LDR k, offset by o from its predicted place along axis (now), see in both code frames what they
- * showed there? */
-static bool fits_at(uint8_t k, uint8_t axis, float now, const geo_vec_t at[2], float o)
+/* Places in units of 1 / TRACK_UNITS_PER_LINE of a line, integers: the scan below runs 17 offsets x 2
+ * frames x 2 axes x 8 LDRs per fix, 15 ms of the robot's time in float arithmetic. (Units as coarse as
+ * its steps moved LDRs near the middle between two lines to the other line: p95 0.25 -> 0.43 pitch.) */
+#define TRACK_UNITS_PER_LINE 64
+#define TRACK_UNITS_PER_STEP (TRACK_UNITS_PER_LINE / TRACK_STEPS_PER_LINE)
+
+static int16_t units_of(float v)
 {
-    int16_t line = nearest(now + o);
+    return (int16_t)lroundf(v * (float)TRACK_UNITS_PER_LINE);
+}
+
+/* The line nearest a place in units (halves up), floored also below 0. */
+static int16_t line_at(int16_t units)
+{
+    int16_t x = (int16_t)(units + TRACK_UNITS_PER_LINE / 2);
+    return x >= 0 ? (int16_t)(x / TRACK_UNITS_PER_LINE)
+                  : (int16_t)-((TRACK_UNITS_PER_LINE - 1 - x) / TRACK_UNITS_PER_LINE);
+}
+
+/* Does LDR k, i steps from its predicted place along axis (now, in units), see in both code frames what
+ * they showed there (at[j]: where it was predicted at frame j, in units)? */
+static bool fits_at(uint8_t k, uint8_t axis, int16_t now, const int16_t at[2], int8_t i)
+{
+    int16_t shift = (int16_t)(i * TRACK_UNITS_PER_STEP);
+    int16_t line = line_at((int16_t)(now + shift));
     bool fits = line >= 0 && line < axis_lines[axis];
     for (uint8_t j = 0; j < 2u && fits; j++) {
         const track_sample_t *sample = &track.sample[axis][j];
-        fits = track_pattern_lit(sample->plane, nearest(axis_of(at[j], axis) + o)) == ((sample->bits >> k) & 1u);
+        fits = track_pattern_lit(sample->plane, line_at((int16_t)(at[j] + shift))) == ((sample->bits >> k) & 1u);
     }
     return fits;
 }
 
+/* How far LDR k must be from its predicted place along axis (now) for what it saw in the axis's two code
+ * frames to be what the patterns showed there, the motion since each frame (at[j]: where the prediction
+ * puts it at frame j) taken into account. The offsets that fit, in steps of 1 / TRACK_STEPS_PER_LINE
+ * within TRACK_SHIFT_MAX lines: both frames' stripes, shifted by the motion, meet in one interval per
+ * period of 4 (two frames a quarter period apart make it one line long, less apart up to one and a half),
+ * so they form one run within the window; none, or two runs: false. The offset: none if the prediction
+ * lies TRACK_INSIDE_LINE inside the run, else the least move that puts it so far inside. */
 static __attribute__((noinline)) bool offset_of(uint8_t k, uint8_t axis, float now, const geo_vec_t at[2],
                                                 float *offset)
 {
-    int8_t best = 0, runs = 0;
-    bool in_run = false, found = false;
+    int8_t lo = 0, hi = 0, runs = 0;
+    bool in_run = false;
+    int16_t now_units = units_of(now), at_units[2] = { units_of(axis_of(at[0], axis)), units_of(axis_of(at[1], axis)) };
     for (int8_t i = -TRACK_SHIFT_MAX * TRACK_STEPS_PER_LINE; i <= TRACK_SHIFT_MAX * TRACK_STEPS_PER_LINE; i++) {
-        bool fits = fits_at(k, axis, now, at, (float)i / (float)TRACK_STEPS_PER_LINE);
-        if (fits && !in_run)
+        bool fits = fits_at(k, axis, now_units, at_units, i);
+        if (fits && !in_run) {
             runs++;
-        in_run = fits;
-        if (fits && (!found || (i < 0 ? -i : i) < (best < 0 ? -best : best))) {
-            best = i;
-            found = true;
+            lo = i;
         }
+        if (fits)
+            hi = i;
+        in_run = fits;
     }
-    /* The run's edge nearest the prediction, to 1 / (STEPS_PER_LINE * 2^TRACK_EDGE_HALVINGS) of a line:
-     * a fix that moves the prediction by whole steps would push it past the edge, and the next fix back. */
-    float in = (float)best / (float)TRACK_STEPS_PER_LINE;
-    float out = (float)(best - (best > 0) + (best < 0)) / (float)TRACK_STEPS_PER_LINE;
-    for (uint8_t h = 0; best != 0 && h < TRACK_EDGE_HALVINGS; h++) {
-        float mid = 0.5f * (in + out);
-        *(fits_at(k, axis, now, at, mid) ? &in : &out) = mid;
-    }
-    *offset = in;
+    /* The run's extent (to half a step either side), and the prediction moved into it by at least
+     * TRACK_INSIDE_LINE (half the run at most) from its nearer end. */
+    float step = 1.0f / (float)TRACK_STEPS_PER_LINE;
+    float first = (float)lo * step - 0.5f * step, last = (float)hi * step + 0.5f * step;
+    float inside = 0.5f * (last - first) < TRACK_INSIDE_LINE ? 0.5f * (last - first) : TRACK_INSIDE_LINE;
+    float o = 0.0f;
+    if (o < first + inside)
+        o = first + inside;
+    if (o > last - inside)
+        o = last - inside;
+    *offset = o;
     return runs == 1;
 }
 

@@ -90,13 +90,20 @@ def test_a_standing_robot_is_tracked_where_it_stands(scanner: ScannerClient, ben
         assert_near(line, bench.drive.pose, "standing")
 
 
+@pytest.mark.parametrize("heading", [0.0, 25.0, 90.0])
 def test_a_robot_driven_straight_is_followed_to_where_it_stops(scanner: ScannerClient, bench: Bench,
-                                                               board: Board) -> None:
+                                                               board: Board, heading: float) -> None:
     """DRIVE at 2.5 pitch/s (5 cm/s, the issue's speed) for 2 s, TRACK through it and after: the track
     is never lost, the fixes move along the drive, and once the robot is at rest the fixes are within
-    the issue's bounds of the true pose, which is 5 pitches from the start."""
+    the issue's bounds of the true pose, more than 4 pitches from the start. Along an axis (0 and 90
+    degrees) the robot moves about one line between two code frames of that axis: the phases must follow
+    the motion (track_pattern.h). The wheels slip by 10 % and differ by 4 % (the odometry knows neither:
+    alone it would end half a pitch short and 3 degrees off), so the frames, not the dead reckoning,
+    keep it right."""
     d = board.drive
-    start = (4.0, 5.0, 20.0)
+    bench.drive.set_slip(0.10)
+    bench.drive.set_mismatch(0.04)
+    start = (4.0 + 1.5 * math.sin(math.radians(heading)), 5.0 - 1.5 * math.sin(math.radians(heading)), heading)
     started(scanner, board, bench, start)
     speed_mm_s = 2.5 * board.matrix.pitch_mm
     full_mm_s = d.no_load_rpm / 60 * math.pi * d.wheel_diameter_mm
@@ -110,8 +117,8 @@ def test_a_robot_driven_straight_is_followed_to_where_it_stops(scanner: ScannerC
     fixes = [line for line in lines if line["st"] == "fix"]
     moved = math.hypot(float(fixes[-1]["x"]) - start[0], float(fixes[-1]["y"]) - start[1])
     true = bench.drive.pose
-    assert math.hypot(true[0] - start[0], true[1] - start[1]) > 4.5, f"it drove: {true}"
-    assert moved > 4.5, f"the fixes followed: {fixes[-1]}"
+    assert math.hypot(true[0] - start[0], true[1] - start[1]) > 4.0, f"it drove: {true}"
+    assert moved > 4.0, f"the fixes followed: {fixes[-1]}"
     for line in fixes[-3:]:  # the drive ended more than 3 frames before the last line
         assert_near(line, true, "at rest after the drive")
 
