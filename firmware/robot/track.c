@@ -18,13 +18,6 @@
 #define TRACK_CYCLE 5u   /* code frames of columns, rows, columns, rows, then a check frame */
 #define TRACK_CHECK_AT 4u
 #define TRACK_AXES 2u
-#define TRACK_SHIFT_MAX 2      /* an LDR's place is searched within 2 lines of its prediction ... */
-#define TRACK_STEPS_PER_LINE 4 /* ... in quarters of a line */
-/* A decided LDR's place is moved at least this far inside the offsets that fit (not to their edge): the
- * odometry's errors (slip) would keep a prediction at the edge, biased by the width of the run. Measured
- * against 0 and half the run (the centre), 9 straight drives at 1 - 4 pitch/s: 0.25 had the least p95
- * (docs/tracking.md). */
-#define TRACK_INSIDE_LINE 0.25f
 #define TRACK_PLANE_OF(value) ((uint8_t)((value) & 0xFFu))
 
 /* Wheel travel per odometry unit (servo_odometry: a tick of offset for one frame), mm: the no-load

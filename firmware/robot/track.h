@@ -1,36 +1,35 @@
 /*
  * Tracking (TRACK_STEP, docs/tracking.md): the robot keeps its pose from frame to frame while it drives,
- * with the scanner showing one of six fixed patterns per frame and the robot saying which one comes next.
+ * the scanner showing one pattern per frame (common/track_pattern.h) and the robot saying which comes
+ * next.
  *
- * The patterns light whole LED columns (or rows) v by a code of period 4 and, for the check frames,
- * period 8 (RADIO_TRACK_PLANES; common/track_pattern.h):
- *   plane 0 / 1: columns / rows with (v + 1) & 2   (cyclic Gray code mod 4, its bit 0)
- *   plane 2 / 3: columns / rows with v & 2         (its bit 1)
- *   plane 4 / 5: columns / rows with v & 4         (check frames)
- * Planes 0 and 2 give an LDR's column modulo 4 (1 and 3 its row): known to within 4 LEDs from the
- * predicted position, it is the LED under the LDR. Adjacent columns differ in one bit only, so an LDR
- * between two LEDs, or one that crossed into the next column between the two frames, decodes to one of
- * the two, never further away.
+ * The frames go columns, rows, columns, rows (code frames: square waves of period 4 at one of four
+ * phases), then a check frame (period 8), its axis alternating: after each code frame a fix, after each
+ * check frame a check (five frames, four fixes). An axis's next code frame is a quarter period on from
+ * its last one as the LDRs will see it: the phase + 1, less the centre's motion until then in whole
+ * lines (the odometry of the last frame, times the frames in between) — two frames of one axis a whole
+ * line apart in the LDR's frame of reference would be the same stripe twice.
  *
- * The cycle is 0 1 2 3 4 0 1 2 3 5: each code frame ends in a fix from the last frame of each of the
- * four code planes, each check frame tests the pose held (ten frames, eight fixes).
+ * A fix: the pose held moved on by the wheels' odometry (robot/servo.h) to now; for each LDR and axis,
+ * where the prediction puts it now and at each of the axis's two last code frames (the odometry's motion
+ * since then taken back), and the offsets from its predicted place within TRACK_SHIFT_MAX lines for which
+ * what it saw in both frames is what the patterns showed there. They form one run within the window (the
+ * two stripes meet in one interval per period); none, or two runs: the LDR is not decided. A decided LDR
+ * goes to the rigid fit (common/estimate.h) at its predicted place, moved TRACK_INSIDE_LINE inside the
+ * run when it is not already: a prediction that agrees stays, one that does not moves as far as the
+ * frames demand, so the fix keeps what earlier frames told rather than snapping to the LEDs' grid. An
+ * LDR further than TRACK_OUTLIER_PITCH from where the fit puts it is dropped and the fit made again. The
+ * fix is taken when at least TRACK_MIN_POINTS LDRs remain and it lies within TRACK_JUMP_PITCH of the
+ * prediction; otherwise the track is LOST.
  *
- * A fix: the pose held moved on by the wheels' odometry (robot/servo.h) to now; each LDR's bit of each
- * code plane compared with what the pattern showed where that LDR was when the plane was sampled (the
- * odometry's motion since then taken back), for the 4 x 4 LEDs nearest its predicted position now; an
- * LDR whose bits fit exactly one LED is decided, and its predicted position moved the least that puts it
- * within TRACK_SQUARE_HALF of that LED. These go to the rigid fit (common/estimate.h): a prediction
- * that agrees with every LDR stays as it is, one that does not moves as far as the LEDs demand (the fix
- * keeps what earlier frames told, rather than snapping to the LEDs' grid); an LDR further than TRACK_OUTLIER_PITCH from where the fit puts it is dropped and the fit
- * made again. The fix is taken when at least TRACK_MIN_POINTS LDRs remain and it lies within
- * TRACK_JUMP_PITCH of the prediction; otherwise the track is LOST.
+ * A check frame (period 8) tells positions 4 lines apart, which the code frames cannot: of the LDRs
+ * predicted at least TRACK_CHECK_MARGIN_PITCH from its pattern's edges, more contradicting the pose than
+ * agreeing with it: LOST (a track 4 lines off, which the code frames would follow as if it were right).
  *
- * A check frame: the period-8 pattern tells positions 4 LEDs apart, which the code frames cannot. Of the
- * LDRs predicted at least TRACK_CHECK_MARGIN_PITCH from the pattern's edges, more contradicting the pose
- * than agreeing with it: LOST (a track 4 LEDs off, which the code frames would have followed).
- *
- * LOST is never a pose: the track is dropped and the reply's next is RADIO_TRACK_NONE, so the scanner
- * fixes cold (its ESTIMATE gives the robot a pose again: track_acquire).
+ * LOST is never a pose: the track is dropped and the reply's next is RADIO_TRACK_NONE; the host fixes
+ * cold (LOC), whose ESTIMATE gives the robot a pose again (track_acquire). A TRACK_STEP without a
+ * pattern (the first of each TRACK) starts the frames over: what the robot did between two commands (a
+ * DRIVE may have changed its speed) is not known well enough to take the frames before along.
  */
 #ifndef LEDLOC_ROBOT_TRACK_H
 #define LEDLOC_ROBOT_TRACK_H
@@ -41,10 +40,13 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-/* An LDR decides for an LED from up to half a pitch away and a little beyond: between two lines, one lit
- * and one dark, its light is the lit one's halved, near the threshold (the decision band), so it may go
- * either way there. A decided LDR is put back at most this far from its LED's centre along each axis. */
-#define TRACK_SQUARE_HALF 0.75f
+#define TRACK_SHIFT_MAX 2      /* an LDR's place is searched within 2 lines of its prediction ... */
+#define TRACK_STEPS_PER_LINE 4 /* ... in quarters of a line */
+/* A decided LDR's place is moved at least this far inside the offsets that fit (not to their edge): the
+ * odometry's errors (slip) would keep a prediction at the edge, biased by the width of the run. Measured
+ * against 0 and half the run (the centre), 9 straight drives at 1 - 4 pitch/s: 0.25 had the least p95
+ * (docs/tracking.md). */
+#define TRACK_INSIDE_LINE 0.25f
 
 /* The rigid fit's fewest LDRs for a tracked fix (of eight): with three, one wrong LED moves the pose by
  * a third of its error and nothing tells. */
