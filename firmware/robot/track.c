@@ -80,6 +80,11 @@ static void propagate(void)
     geo_vec_t before = geo_vec(track.pose.x, track.pose.y);
     advance(&track.pose, ds, dth);
     advance(&track.odo, ds, dth);
+    /* the heading back into [0, 2 pi) (a frame turns less than a turn: 1.4 rad at full speed in place) */
+    if (track.pose.th < 0.0f)
+        track.pose.th += 2.0f * GEO_PI;
+    else if (track.pose.th >= 2.0f * GEO_PI)
+        track.pose.th -= 2.0f * GEO_PI;
     track.moved = geo_sub(geo_vec(track.pose.x, track.pose.y), before);
 }
 
@@ -298,10 +303,11 @@ void track_acquire(const est_result_t *fix_in)
     restart();
 }
 
+/* The pose's heading in degrees [0, 360): th is kept within one turn of that range (propagate). */
 static float heading_deg(float th)
 {
-    float deg = fmodf(th * GEO_DEG_PER_RAD, GEO_FULL_TURN_DEG);
-    return deg < 0.0f ? deg + GEO_FULL_TURN_DEG : deg;
+    float deg = th * GEO_DEG_PER_RAD;
+    return deg < 0.0f ? deg + GEO_FULL_TURN_DEG : deg >= GEO_FULL_TURN_DEG ? deg - GEO_FULL_TURN_DEG : deg;
 }
 
 void track_step(uint16_t value, radio_track_reply_t *reply)
