@@ -103,7 +103,8 @@ def test_a_robot_driven_straight_is_followed_to_where_it_stops(scanner: ScannerC
     d = board.drive
     bench.drive.set_slip(0.10)
     bench.drive.set_mismatch(0.04)
-    start = (4.0 + 1.5 * math.sin(math.radians(heading)), 5.0 - 1.5 * math.sin(math.radians(heading)), heading)
+    lean = 1.5 * math.sin(math.radians(heading))  # a drive up the floor starts further right and lower
+    start = (4.0 + lean, 5.0 - lean, heading)
     started(scanner, board, bench, start)
     speed_mm_s = 2.5 * board.matrix.pitch_mm
     full_mm_s = d.no_load_rpm / 60 * math.pi * d.wheel_diameter_mm
