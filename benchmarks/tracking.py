@@ -44,8 +44,11 @@ def planned(board: Board, path: str, speed: float) -> Route:
     return straight(board, speed) if path == "line" else route(board, path, speed)
 
 
-def tracked(board: Board, path: str, speed: float, seed: int, record: bool = True) -> dict:
+def tracked(board: Board, path: str, speed: float, seed: int, record: bool = True, slip: float = 0.0,
+            mismatch: float = 0.0) -> dict:
     with emulated_scanner(board, seed=seed) as (bench, client):
+        bench.drive.set_slip(slip)
+        bench.drive.set_mismatch(mismatch)
         times = LineTimes(client.port, bench)
         sim0, wall0 = bench.now, time.perf_counter()
         run = run_route(ScannerClient(times, client.reply_timeout), times, board, planned(board, path, speed),
@@ -75,10 +78,14 @@ def main() -> None:
     parser.add_argument("--speeds", default="0.5,1,2.5,5", help="pitches per second, comma-separated")
     parser.add_argument("--paths", default="line,circle", help="line, circle (comma-separated)")
     parser.add_argument("--static", type=int, default=3, help="static LOCs for the wall-time comparison")
+    parser.add_argument("--slip", type=float, default=0.0,
+                        help="each wheel's slip (ground = (1 - slip) x rim speed), unknown to the robot")
+    parser.add_argument("--mismatch", type=float, default=0.0,
+                        help="the wheels' radii differ by this fraction (right larger), unknown to the robot")
     parser.add_argument("--json", action="store_true", help="print the rows as one JSON object")
     args = parser.parse_args()
     board = load_board(args.board)
-    rows = [tracked(board, path, float(speed), args.seed)
+    rows = [tracked(board, path, float(speed), args.seed, slip=args.slip, mismatch=args.mismatch)
             for path in args.paths.split(",") for speed in args.speeds.split(",")]
     still = static(board, args.seed, args.static)
     bare = tracked(board, "line", float(args.speeds.split(",")[0]), args.seed, record=False)
@@ -86,7 +93,8 @@ def main() -> None:
         print(json.dumps({"board": board.revision, "seed": args.seed, "tracking": rows, "static": still,
                           "unrecorded_wall_per_sim_s": bare["wall_per_sim_s"]}, indent=2))
         return
-    print(f"tracking on the emulated bench: {board.revision}, seed {args.seed}\n")
+    print(f"tracking on the emulated bench: {board.revision}, seed {args.seed}, slip {args.slip:g}, "
+          f"mismatch {args.mismatch:g}\n")
     print(f"{'path':<7} {'pitch/s':>7} {'status':<14} {'fixes/s':>7} {'err p95':>7} {'hdg p95':>7} "
           f"{'lost':>4} {'refix':>5} {'lines':>5} {'cold fix s':>10} {'wall/sim':>8}")
     for r in rows:

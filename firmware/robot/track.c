@@ -49,6 +49,7 @@ static struct {
     track_pose_t pose;    /* the robot's pose on the floor */
     track_pose_t odo;     /* dead reckoning alone, from wherever it began: its motion is what counts */
     geo_vec_t moved;      /* the centre's motion over the last frame (the next one's prediction) */
+    float blur;           /* the farthest an LDR moved over the last frame, pitches */
     uint8_t at;           /* the next frame's place in the cycle */
     uint8_t checks;       /* check frames shown: their axis alternates */
     uint8_t samples[TRACK_AXES];           /* code frames held per axis (0..2) since the track (re)started */
@@ -86,6 +87,8 @@ static void propagate(void)
     else if (track.pose.th >= 2.0f * GEO_PI)
         track.pose.th -= 2.0f * GEO_PI;
     track.moved = geo_sub(geo_vec(track.pose.x, track.pose.y), before);
+    /* the farthest an LDR moved in the frame: the centre's motion and the ring's arc */
+    track.blur = sqrtf(geo_norm2(track.moved)) + fabsf(dth) * GEO_SENSOR_RADIUS_PITCH;
 }
 
 /* The pose the robot had when the dead reckoning was `then`, were it at `now` now: the motion between
@@ -145,11 +148,10 @@ static int16_t line_at(int16_t units)
                   : (int16_t)-((TRACK_UNITS_PER_LINE - 1 - x) / TRACK_UNITS_PER_LINE);
 }
 
-/* Does LDR k, i steps from its predicted place along axis (now, in units), see in both code frames what
- * they showed there (at[j]: where it was predicted at frame j, in units)? */
-static bool fits_at(uint8_t k, uint8_t axis, int16_t now, const int16_t at[2], int8_t i)
+/* Does LDR k, shift units from its predicted place along axis (now, in units), see in both code frames
+ * what they showed there (at[j]: where it was predicted at frame j, in units)? */
+static bool fits_at(uint8_t k, uint8_t axis, int16_t now, const int16_t at[2], int16_t shift)
 {
-    int16_t shift = (int16_t)(i * TRACK_UNITS_PER_STEP);
     int16_t line = line_at((int16_t)(now + shift));
     bool fits = line >= 0 && line < axis_lines[axis];
     for (uint8_t j = 0; j < 2u && fits; j++) {
@@ -164,8 +166,8 @@ static bool fits_at(uint8_t k, uint8_t axis, int16_t now, const int16_t at[2], i
  * puts it at frame j) taken into account. The offsets that fit, in steps of 1 / TRACK_STEPS_PER_LINE
  * within TRACK_SHIFT_MAX lines: both frames' stripes, shifted by the motion, meet in one interval per
  * period of 4 (two frames a quarter period apart make it one line long, less apart up to one and a half),
- * so they form one run within the window; none, or two runs: false. The offset: none if the prediction
- * lies TRACK_INSIDE_LINE inside the run, else the least move that puts it so far inside. */
+ * so they form one run within the window; none, or two runs: false. The offset: the least move that
+ * puts the prediction into the run. */
 static __attribute__((noinline)) bool offset_of(uint8_t k, uint8_t axis, float now, const geo_vec_t at[2],
                                                 float *offset)
 {
@@ -173,7 +175,7 @@ static __attribute__((noinline)) bool offset_of(uint8_t k, uint8_t axis, float n
     bool in_run = false;
     int16_t now_units = units_of(now), at_units[2] = { units_of(axis_of(at[0], axis)), units_of(axis_of(at[1], axis)) };
     for (int8_t i = -TRACK_SHIFT_MAX * TRACK_STEPS_PER_LINE; i <= TRACK_SHIFT_MAX * TRACK_STEPS_PER_LINE; i++) {
-        bool fits = fits_at(k, axis, now_units, at_units, i);
+        bool fits = fits_at(k, axis, now_units, at_units, (int16_t)(i * TRACK_UNITS_PER_STEP));
         if (fits && !in_run) {
             runs++;
             lo = i;
@@ -182,17 +184,22 @@ static __attribute__((noinline)) bool offset_of(uint8_t k, uint8_t axis, float n
             hi = i;
         in_run = fits;
     }
-    /* The run's extent (to half a step either side), and the prediction moved into it by at least
-     * TRACK_INSIDE_LINE (half the run at most) from its nearer end. */
-    float step = 1.0f / (float)TRACK_STEPS_PER_LINE;
-    float first = (float)lo * step - 0.5f * step, last = (float)hi * step + 0.5f * step;
-    float inside = 0.5f * (last - first) < TRACK_INSIDE_LINE ? 0.5f * (last - first) : TRACK_INSIDE_LINE;
-    float o = 0.0f;
-    if (o < first + inside)
-        o = first + inside;
-    if (o > last - inside)
-        o = last - inside;
-    *offset = o;
+    /* A prediction inside the run stays; else it moves to the run's nearer edge, found to a unit by
+     * halving the step between the run's end and the next step out (a move by whole steps would put it
+     * up to a step inside, the next fix's prediction biased by as much). */
+    int16_t in = 0, out = 0;
+    if (lo > 0) {
+        in = (int16_t)(lo * TRACK_UNITS_PER_STEP);
+        out = (int16_t)(in - TRACK_UNITS_PER_STEP);
+    } else if (hi < 0) {
+        in = (int16_t)(hi * TRACK_UNITS_PER_STEP);
+        out = (int16_t)(in + TRACK_UNITS_PER_STEP);
+    }
+    while (in - out > 1 || out - in > 1) {
+        int16_t mid = (int16_t)((in + out) / 2);
+        *(fits_at(k, axis, now_units, at_units, mid) ? &in : &out) = mid;
+    }
+    *offset = (float)in / (float)TRACK_UNITS_PER_LINE;
     return runs == 1;
 }
 
@@ -276,6 +283,7 @@ static void restart(void)
     track.samples[0] = track.samples[1] = 0;
     track.since[0] = track.since[1] = 0;
     track.moved = geo_vec(0.0f, 0.0f);
+    track.blur = 0.0f;
 }
 
 /* The next frame's plane: a check frame, or a code frame of the cycle's axis at the phase a quarter
@@ -328,7 +336,9 @@ void track_step(uint16_t value, radio_track_reply_t *reply)
         }
         propagate();
         reply->status = RADIO_TRACK_WARM;
-        if (plane >= RADIO_TRACK_PLANES) {
+        if (plane < RADIO_TRACK_PLANES && track.blur > TRACK_BLUR_MAX_PITCH) {
+            reply->status = RADIO_TRACK_LOST; /* faster than the frames can follow (track.h) */
+        } else if (plane >= RADIO_TRACK_PLANES) {
             restart(); /* a new TRACK: what happened since the last frame is not known */
         } else {
             uint8_t axis = plane & 1u;

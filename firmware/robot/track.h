@@ -15,9 +15,8 @@
  * since then taken back), and the offsets from its predicted place within TRACK_SHIFT_MAX lines for which
  * what it saw in both frames is what the patterns showed there. They form one run within the window (the
  * two stripes meet in one interval per period); none, or two runs: the LDR is not decided. A decided LDR
- * goes to the rigid fit (common/estimate.h) at its predicted place, moved TRACK_INSIDE_LINE inside the
- * run when it is not already: a prediction that agrees stays, one that does not moves as far as the
- * frames demand, so the fix keeps what earlier frames told rather than snapping to the LEDs' grid. An
+ * goes to the rigid fit (common/estimate.h) at its predicted place, moved into the run when it is not
+ * already: a prediction that agrees stays, one that does not moves as far as the frames demand, so the fix keeps what earlier frames told rather than snapping to the LEDs' grid. An
  * LDR further than TRACK_OUTLIER_PITCH from where the fit puts it is dropped and the fit made again. The
  * fix is taken when at least TRACK_MIN_POINTS LDRs remain and it lies within TRACK_JUMP_PITCH of the
  * prediction; otherwise the track is LOST.
@@ -25,6 +24,8 @@
  * A check frame (period 8) tells positions 4 lines apart, which the code frames cannot: of the LDRs
  * predicted at least TRACK_CHECK_MARGIN_PITCH from its pattern's edges, more contradicting the pose than
  * agreeing with it: LOST (a track 4 lines off, which the code frames would follow as if it were right).
+ *
+ * A robot whose LDRs moved more than TRACK_BLUR_MAX_PITCH in the last frame is LOST, whatever the frame.
  *
  * LOST is never a pose: the track is dropped and the reply's next is RADIO_TRACK_NONE; the host fixes
  * cold (LOC), whose ESTIMATE gives the robot a pose again (track_acquire). A TRACK_STEP without a
@@ -42,11 +43,12 @@
 
 #define TRACK_SHIFT_MAX 2      /* an LDR's place is searched within 2 lines of its prediction ... */
 #define TRACK_STEPS_PER_LINE 4 /* ... in quarters of a line */
-/* A decided LDR's place is moved at least this far inside the offsets that fit (not to their edge): the
- * odometry's errors (slip) would keep a prediction at the edge, biased by the width of the run. Measured
- * against 0 and half the run (the centre), 9 straight drives at 1 - 4 pitch/s: 0.25 had the least p95
- * (docs/tracking.md). */
-#define TRACK_INSIDE_LINE 0.25f
+
+/* An LDR that moves this far while one frame is shown and read crosses a stripe's edge during most of
+ * the hold, and what it saw is a blur: the track is LOST rather than kept on blurred frames. Measured
+ * (benchmarks/tracking.py, rev-a, no slip): p95 0.23 pitch on a line at 4 pitch/s (1.0 pitch of LDR
+ * motion a frame), 0.60 at 5 pitch/s (1.24); on the circle 0.14 at 2.5 pitch/s (0.97), 0.47 at 4 (1.55). */
+#define TRACK_BLUR_MAX_PITCH 1.2f
 
 /* The rigid fit's fewest LDRs for a tracked fix (of eight): with three, one wrong LED moves the pose by
  * a third of its error and nothing tells. */
