@@ -50,11 +50,12 @@ _Static_assert(sizeof(radio_drive_t) == 2u * DR_FIELDS, "radio_drive_t: three 16
 _Static_assert(RADIO_LEN_GOTO_STEP == RADIO_LEN_DRIVE && sizeof(radio_goto_t) == sizeof(radio_drive_t),
                "GOTO_STEP's body is laid out as DRIVE's: three 16-bit fields");
 _Static_assert(RADIO_LEN_GOTO_REPLY == OFF_GR_MS + 2u + RADIO_TAG_LEN, "layout");
-/* TRACK_REPLY: status, next, used, then x, y, heading as IEEE binary32 (ESTIMATE_REPLY's) */
+/* TRACK_REPLY: status, next, used, lit, then x, y, heading as IEEE binary32 (ESTIMATE_REPLY's) */
 #define OFF_TR_STATUS (OFF_REPLY_BODY + 0u)
 #define OFF_TR_NEXT   (OFF_REPLY_BODY + 1u)
 #define OFF_TR_USED   (OFF_REPLY_BODY + 2u)
-#define OFF_TR_FLOATS (OFF_REPLY_BODY + 3u)
+#define OFF_TR_LIT    (OFF_REPLY_BODY + 3u)
+#define OFF_TR_FLOATS (OFF_REPLY_BODY + 4u)
 _Static_assert(RADIO_LEN_TRACK_REPLY == OFF_TR_FLOATS + 4u * RADIO_TRACK_FLOATS + RADIO_TAG_LEN, "layout");
 _Static_assert(offsetof(radio_track_reply_t, heading_deg) - offsetof(radio_track_reply_t, x)
                    == 4u * (RADIO_TRACK_FLOATS - 1u),
@@ -251,6 +252,7 @@ uint8_t radio_proto_encode(siphash_key_fn key, const radio_msg_t *msg, uint8_t *
         buf[OFF_TR_STATUS] = r->status;
         buf[OFF_TR_NEXT] = r->next;
         buf[OFF_TR_USED] = r->used;
+        buf[OFF_TR_LIT] = r->lit;
         memcpy(&buf[OFF_TR_FLOATS], &r->x, 4u * RADIO_TRACK_FLOATS);
         break;
     }
@@ -366,6 +368,7 @@ radio_result_t radio_proto_parse_reply(const uint8_t *buf, uint8_t len, radio_ms
         r->status = buf[OFF_TR_STATUS];
         r->next = buf[OFF_TR_NEXT];
         r->used = buf[OFF_TR_USED];
+        r->lit = buf[OFF_TR_LIT];
         memcpy(&r->x, &buf[OFF_TR_FLOATS], 4u * RADIO_TRACK_FLOATS);
         break;
     }

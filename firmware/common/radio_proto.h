@@ -82,7 +82,7 @@ typedef enum {
 #define RADIO_LEN_GOTO_STEP      (RADIO_REQUEST_HEADER_LEN + 6u + RADIO_TAG_LEN)                     /* 22 */
 #define RADIO_LEN_GOTO_REPLY     (RADIO_REPLY_HEADER_LEN + 3u + RADIO_TAG_LEN)                       /* 13 */
 #define RADIO_LEN_TRACK_STEP     (RADIO_REQUEST_HEADER_LEN + 2u + RADIO_TAG_LEN)                     /* 18 */
-#define RADIO_LEN_TRACK_REPLY    (RADIO_REPLY_HEADER_LEN + 3u + 4u * RADIO_TRACK_FLOATS + RADIO_TAG_LEN) /* 25 */
+#define RADIO_LEN_TRACK_REPLY    (RADIO_REPLY_HEADER_LEN + 4u + 4u * RADIO_TRACK_FLOATS + RADIO_TAG_LEN) /* 26 */
 /* POINTS: the estimator's input, exact (docs/radio-protocol.md "Points"). An LDR's point is the
  * centroid of the n LEDs it stands for, (sum_col / n, sum_row / n) in pitches; the LED rule sends its
  * one LED as n = 1. Two words per LDR: word 0 = sum_col | ((n - 1) & 0xF) << 12, word 1 = sum_row |
@@ -189,6 +189,7 @@ typedef struct {
     uint8_t status;       /* RADIO_TRACK_* */
     uint8_t next;         /* the pattern to show next, 0 .. RADIO_TRACK_PLANES - 1, or RADIO_TRACK_NONE */
     uint8_t used;         /* bit k: LDR k's point was in the fit (RADIO_TRACK_FIX), else 0 */
+    uint8_t lit;          /* bit k: LDR k saw light in the frame shown (0 without one) */
     float x, y, heading_deg; /* the pose: pitches and degrees [0, 360), as ESTIMATE_REPLY's */
 } radio_track_reply_t;
 

@@ -336,6 +336,7 @@ void track_step(uint16_t value, radio_track_reply_t *reply)
         }
         propagate();
         reply->status = RADIO_TRACK_WARM;
+        reply->lit = lit;
         if (plane < RADIO_TRACK_PLANES && track.blur > TRACK_BLUR_MAX_PITCH) {
             reply->status = RADIO_TRACK_LOST; /* faster than the frames can follow (track.h) */
         } else if (plane >= RADIO_TRACK_PLANES) {

@@ -67,6 +67,8 @@ static __attribute__((noinline)) bool step(uint8_t plane, radio_track_reply_t *r
     hostproto_put_fixed(reply->heading_deg, TRACK_CENTI);
     hostproto_put_lit(" used=");
     hostproto_put_hex8(reply->used);
+    hostproto_put_lit(" lit=");
+    hostproto_put_hex8(reply->lit);
     hostproto_put_lit(" plane=");
     hostproto_put_u32(plane);
     hostproto_put_lit(" age_us=");

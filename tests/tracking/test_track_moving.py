@@ -1,20 +1,24 @@
 """The moving robot tracked on the emulated bench, end to end (a LOC, then DRIVE and TRACK along a route,
 a refix after a lost line): the issue's goals on its two paths, and hypothesis-drawn routes (lines, arcs,
 spins in place, stop-and-go, drives toward the floor's edge) on which every measured line is near the
-truth or the track is reported lost.
+truth or the track is reported lost, and every LDR's decision in every frame is right where the light
+along the path demands one.
 
 Oracles: the emulator's true pose at each line's instant (:class:`ledloc.runs.tracking.PoseRecorder`,
 the drive model integrating the servo pulses the robot made), the issue's goals (position p95 0.25 pitch,
-heading p95 5 degrees at up to 2.5 pitch/s).
+heading p95 5 degrees at up to 2.5 pitch/s), the LEDs the matrix part lit (its timeline, not the
+firmware's pattern code) and the reference optics along the true path (:meth:`Model.decisions`).
 """
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
 from ledloc.board.description import Board
 from ledloc.emu.bench import Bench
+from ledloc.emu.display import Timeline
 from ledloc.host.client import ScannerClient
 from ledloc.host.route import Route, parse_route, route
 from ledloc.reference.optics import Model
@@ -46,9 +50,42 @@ def top_speed(board: Board) -> float:
 
 
 def tracked(scanner: ScannerClient, bench: Bench, board: Board, planned: Route) -> TrackRun:
+    bench.matrix_forget()  # the LEDs' timeline from here on only (wrong_decisions reads it)
     times = LineTimes(scanner.port, bench)
     client = ScannerClient(times, scanner.reply_timeout)
     return run_route(client, times, board, planned, Model.from_board(board).frame_hold_s(), bench)
+
+
+POSES_PER_HOLD = 12  # the true pose sampled this often over each frame's hold (at 2.5 pitch/s: 0.04 pitch)
+
+
+def wrong_decisions(run: TrackRun, bench: Bench, board: Board) -> list[str]:
+    """Each line's LDR decisions (its ``lit``) against what the light demanded. The hold guarantees (and
+    the firmware derives it so, scanner/frame_hold.h) that an LDR whose light stayed outside the
+    decision band on one side for the whole hold before its sample decides that side, whatever it saw
+    before; the LDR's conductance is monotone in its light, so light that moves but stays on that side
+    only decides it sooner. So for each line: the frame's LEDs, as the matrix part lit them over the
+    half hold before the sample; the reference's sure decisions (lit, dark, or either) at the true pose
+    every 1/POSES_PER_HOLD of the hold before it; where all agree, the device must too."""
+    model = Model.from_board(board)
+    hold_ns = round(model.frame_hold_s() * 1e9)
+    times, bitmaps = bench.matrix_timeline()
+    timeline = Timeline.from_bitmaps(times, bitmaps, board.matrix.rows * board.matrix.cols)
+    wrong = []
+    assert run.recorder is not None
+    for t in run.tracked:
+        at_ns = round((run.origin_s + t.t_s) * 1e9)
+        lit = timeline.lit_ever(at_ns - hold_ns // 2, at_ns)
+        sure = None
+        for u in np.linspace(at_ns - hold_ns, at_ns, POSES_PER_HOLD + 1):
+            p = run.recorder.pose_at(int(u))
+            d = model.decisions(p.x, p.y, p.heading_deg, lit)
+            sure = d if sure is None else np.where(sure == d, sure, -1)
+        for k, must in enumerate(sure):
+            if must >= 0 and (t.line.lit >> k) & 1 != must:
+                wrong.append(f"LDR {k} saw {'no ' if must else ''}light against the light along the path "
+                             f"(must be {'lit' if must else 'dark'}) at {t.t_s:.3f} s: {t.line}")
+    return wrong
 
 
 @pytest.mark.parametrize("path", ["square", "circle"])
@@ -62,6 +99,7 @@ def test_the_issues_paths_meet_its_goals(scanner: ScannerClient, bench: Bench, b
     assert s["lost"] == 0 and s["measured"] >= 10, s
     assert s["error_p95_pitch"] <= POSITION_P95_PITCH, s
     assert s["heading_p95_deg"] <= HEADING_P95_DEG, s
+    assert not wrong_decisions(run, bench, board)
 
 
 def test_drawn_routes_are_followed_or_lost_never_wrong(scanner: ScannerClient, bench: Bench,
@@ -81,6 +119,7 @@ def test_drawn_routes_are_followed_or_lost_never_wrong(scanner: ScannerClient, b
                 continue
             assert t.error_pitch <= LINE_ERROR_MAX_PITCH, (t, planned)
             assert t.heading_error_deg <= LINE_HEADING_MAX_DEG, (t, planned)
+        assert not wrong_decisions(run, bench, board), planned
 
     check()
 

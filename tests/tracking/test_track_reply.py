@@ -15,10 +15,10 @@ from ledloc.host.track import LINES_MAX, PLANES, parse_track, track, track_budge
 from ledloc.reference.optics import Model
 from tests.harness.test_client import FakePort, line
 
-TRK_FIX = "TRK st=fix x=7.320 y=8.570 th=31.80 used=FF plane=0 age_us=12000"
-TRK_CHECK = "TRK st=check x=7.400 y=8.600 th=32.00 used=00 plane=8 age_us=9000"
-TRK_WARM = "TRK st=warm x=7.450 y=8.610 th=32.10 used=00 plane=1 age_us=8000"
-TRK_LOST = "TRK st=lost x=7.500 y=8.620 th=32.20 used=3C plane=9 age_us=8000"
+TRK_FIX = "TRK st=fix x=7.320 y=8.570 th=31.80 used=FF lit=5A plane=0 age_us=12000"
+TRK_CHECK = "TRK st=check x=7.400 y=8.600 th=32.00 used=00 lit=0F plane=8 age_us=9000"
+TRK_WARM = "TRK st=warm x=7.450 y=8.610 th=32.10 used=00 lit=F0 plane=1 age_us=8000"
+TRK_LOST = "TRK st=lost x=7.500 y=8.620 th=32.20 used=3C lit=00 plane=9 age_us=8000"
 
 
 def reply(*lines: str) -> Reply:
@@ -61,6 +61,8 @@ def test_a_radio_failure_keeps_the_lines_before_it() -> None:
     ((TRK_FIX.replace("th=31.80", "th=-0.50"), "OK TRACK n=1"), "th outside"),
     ((TRK_FIX.replace("used=FF", "used=F"), "OK TRACK n=1"), "used not two hex digits"),
     ((TRK_FIX.replace("used=FF", "used=GG"), "OK TRACK n=1"), "malformed TRK line"),
+    ((TRK_FIX.replace("lit=5A", "lit=5"), "OK TRACK n=1"), "lit not two hex digits"),
+    ((TRK_FIX.replace(" lit=5A", ""), "OK TRACK n=1"), "malformed TRK line"),
     ((TRK_FIX.replace("age_us=12000", "age_us=-1"), "OK TRACK n=1"), "age_us outside"),
     ((TRK_FIX.replace("age_us=12000", "age_us=4294967296"), "OK TRACK n=1"), "age_us outside"),
     ((TRK_FIX.replace("plane=0", f"plane={PLANES}"), "OK TRACK n=1"), "plane outside"),

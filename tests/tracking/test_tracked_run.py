@@ -70,7 +70,7 @@ class ScriptedScanner:
                 status, end = status[:2] + ["lost"], "ERR TRACK lost"
             elif self.tracks == self.fail_at:
                 status, end = [], "ERR RADIO no-reply"
-            self.answer([(LINE_S, f"TRK st={s} x=5.000 y=5.000 th=10.00 used=FF plane={i % 10} "
+            self.answer([(LINE_S, f"TRK st={s} x=5.000 y=5.000 th=10.00 used=FF lit=A5 plane={i % 10} "
                                   f"age_us={AGE_US + 1000 * i}") for i, s in enumerate(status)]
                         + [(0.001, end)])
             self.tracks += 1

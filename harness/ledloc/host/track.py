@@ -26,11 +26,11 @@ PLANES: int = firmware.define(RADIO_PROTO_H, "RADIO_TRACK_PLANES")  # the patter
 #: What a TRK line's ``st`` may say (docs/host-protocol.md "TRACK").
 STATUSES = ("fix", "check", "warm", "lost")
 FIX, CHECK, WARM, LOST = STATUSES
-TRK_KEYS = ("st", "x", "y", "th", "used", "plane", "age_us")
+TRK_KEYS = ("st", "x", "y", "th", "used", "lit", "plane", "age_us")
 LOST_ERR, NO_TRACK_ERR = "TRACK lost", "TRACK no-track"
 FULL_TURN_DEG = 360.0
 U32_MAX = 0xFFFF_FFFF
-USED_HEX_DIGITS = 2  # used: bit k = LDR k of the eight
+HEX8_DIGITS = 2  # used, lit: bit k = LDR k of the eight
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,8 @@ class TrackLine:
     heading_deg: float
     #: The LDRs in the fit (``fix``), the LDRs decided (``lost``), else 0; bit k = LDR k.
     used: int
+    #: The LDRs that saw light in the frame: the device's decisions, bit k = LDR k.
+    lit: int
     #: The pattern the frame showed (0 .. RADIO_TRACK_PLANES - 1).
     plane: int
     #: Microseconds from the TRACK_STEP request's send (the robot's sample) to the line's first byte.
@@ -88,14 +90,16 @@ def _trk(line: str, index: int) -> TrackLine:
         raise ProtocolError(f"malformed TRK line (want exactly {', '.join(TRK_KEYS)}): {line!r}")
     try:
         parsed = TrackLine(fields["st"], float(fields["x"]), float(fields["y"]), float(fields["th"]),
-                           int(fields["used"], 16), int(fields["plane"]), int(fields["age_us"]), index)
+                           int(fields["used"], 16), int(fields["lit"], 16), int(fields["plane"]),
+                           int(fields["age_us"]), index)
     except ValueError as exc:
         raise ProtocolError(f"malformed TRK line ({exc}): {line!r}") from None
     problems = [what for what, bad in (
         (f"st not one of {', '.join(STATUSES)}", parsed.status not in STATUSES),
         ("x or y not finite", not (math.isfinite(parsed.x) and math.isfinite(parsed.y))),
         ("th outside [0, 360)", not 0.0 <= parsed.heading_deg < FULL_TURN_DEG),
-        ("used not two hex digits", len(fields["used"]) != USED_HEX_DIGITS),
+        ("used not two hex digits", len(fields["used"]) != HEX8_DIGITS),
+        ("lit not two hex digits", len(fields["lit"]) != HEX8_DIGITS),
         (f"plane outside 0 .. {PLANES - 1}", not 0 <= parsed.plane < PLANES),
         ("age_us outside 0 .. 2^32 - 1", not 0 <= parsed.age_us <= U32_MAX),
     ) if bad]

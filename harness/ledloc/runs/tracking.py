@@ -171,6 +171,10 @@ class TrackRun:
     tracking_s: float = 0.0
     status: str = "ok"
     terminal: str = ""
+    #: The port's clock at the route's start: a line's instant is ``origin_s + t_s`` on that clock.
+    origin_s: float = 0.0
+    #: On the emulated bench, the true poses recorded along the run (None on a real rig).
+    recorder: PoseRecorder | None = None
 
     def summary(self) -> dict[str, float | int | None]:
         """fixes_per_s: ``fix`` lines per second of the TRACK commands' device time (not the LOCs');
@@ -232,6 +236,7 @@ def run_route(client: ScannerClient, times: LineTimes, board: Board, route: Rout
         recorder = PoseRecorder(bench, bench.now_ns + to_ns(bound_s))
         recorder.start()
     origin = clock()
+    run.origin_s, run.recorder = origin, recorder
 
     def ended(status: str, terminal: str) -> TrackRun:
         run.status, run.terminal = status, terminal
