@@ -26,7 +26,7 @@ def _pose(pose: Pose | None) -> dict[str, float] | None:
 def fix_dict(t: Tracked) -> dict:
     return {"t_s": t.t_s, "true": _pose(t.true), "estimate": _pose(t.estimate), "error_pitch": t.error_pitch,
             "heading_error_deg": t.heading_error_deg, "status": t.line.status, "used": t.line.used,
-            "plane": t.line.plane, "age_us": t.line.age_us}
+            "lit": t.line.lit, "plane": t.line.plane, "age_us": t.line.age_us}
 
 
 def as_dict(run: TrackRun) -> dict:
