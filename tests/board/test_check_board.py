@@ -72,7 +72,7 @@ def refusal(tmp_path: Path, change: tuple[str, str]) -> str:
 
 HEADROOM = {
     # 24 KB kept free below optiboot leaves 7,680 B for the scanner image: it does not keep it
-    "flash": (("flash_headroom_bytes = 6144 # flash the scanner",
+    "flash": (("flash_headroom_bytes = 5120 # flash the scanner",
                "flash_headroom_bytes = 24576 # flash the scanner"),
               r"scanner\.elf: \d+ B of flash is over its limit of 7680 B"),
     # 1,900 B of RAM kept for the stack leaves 148 B for the scanner's static data
