@@ -20,7 +20,7 @@ from ledloc.host.track import LINES_MAX
 from ledloc.reference.optics import Model
 from ledloc.runs.tracking import LineTimes, TrackRun, run_route
 
-LINE_S = 0.2       # the scripted scanner sends a TRK line every 0.2 s
+FRAME_EXTRA_S = 0.005  # the scripted scanner sends a TRK line every frame hold + this (a frame is longer)
 LOC_S = 3.0        # and answers LOC after 3 s
 AGE_US = 15000
 SNS = [f"SNS i={k} st=found led=8,{k + 4} n=1 x={k + 4}.000 y=8.000" for k in range(8)]
@@ -31,10 +31,12 @@ LOC_OK = ("OK LOC x=7.313 y=8.563 th=31.74 est=rigid-fit res=0.208 frames=16 che
 
 class ScriptedScanner:
     """Answers LOC with a fix after LOC_S, DRIVE and STOP with OK, TRACK n with n TRK lines one every
-    LINE_S of its own clock; the TRACK numbered `lose_at` (0-based) loses the track at its third line,
-    the one numbered `fail_at` ends ERR RADIO no-reply at its first."""
+    line_s of its own clock (the board's frame hold and a little); the TRACK numbered `lose_at`
+    (0-based) loses the track at its third line, the one numbered `fail_at` ends ERR RADIO no-reply at
+    its first."""
 
-    def __init__(self, lose_at: int | None = None, fail_at: int | None = None):
+    def __init__(self, line_s: float, lose_at: int | None = None, fail_at: int | None = None):
+        self.line_s = line_s
         self.timeout: float | None = 1.0
         self.now = self.started = 100.0  # the port's clock is not the run's: t_s counts from the run
         self.sent: list[str] = []
@@ -70,7 +72,7 @@ class ScriptedScanner:
                 status, end = status[:2] + ["lost"], "ERR TRACK lost"
             elif self.tracks == self.fail_at:
                 status, end = [], "ERR RADIO no-reply"
-            self.answer([(LINE_S, f"TRK st={s} x=5.000 y=5.000 th=10.00 used=FF lit=A5 plane={i % 10} "
+            self.answer([(self.line_s, f"TRK st={s} x=5.000 y=5.000 th=10.00 used=FF lit=A5 plane={i % 10} "
                                   f"age_us={AGE_US + 1000 * i}") for i, s in enumerate(status)]
                         + [(0.001, end)])
             self.tracks += 1
@@ -86,9 +88,9 @@ class ScriptedScanner:
 
 
 def run(board: Board, **kwargs: int) -> tuple[ScriptedScanner, Route, float, TrackRun]:
-    port = ScriptedScanner(**kwargs)
-    times = LineTimes(port)
     hold = Model.from_board(board).frame_hold_s()
+    port = ScriptedScanner(hold + FRAME_EXTRA_S, **kwargs)
+    times = LineTimes(port)
     planned = route(board, "square", 2.5)
     return port, planned, hold, run_route(ScannerClient(times), times, board, planned, hold)
 
@@ -126,7 +128,7 @@ def test_the_summary_counts_fix_lines_per_second_of_tracking(board: Board) -> No
     assert summary["lines"] == len(result.tracked) and summary["lost"] == 0
     assert summary["measured"] == len(result.tracked), "fix and check lines only"
     assert summary["error_p95_pitch"] is None, "no true pose, no error"
-    tracking_s = sum(n * LINE_S + 0.001 for n in track_commands(port.sent))  # the lines and the OK line
+    tracking_s = sum(n * port.line_s + 0.001 for n in track_commands(port.sent))  # the lines and the OK line
     fixes = sum(t.line.status == "fix" for t in result.tracked)
     assert summary["fixes_per_s"] == pytest.approx(fixes / tracking_s, rel=1e-9)
 
@@ -141,7 +143,7 @@ def test_a_lost_track_is_stopped_fixed_at_rest_and_driven_on(board: Board) -> No
     assert port.sent[:5] == ["LOC gray", side.command(d), f"TRACK {math.ceil(side.span_s(d) / hold)}",
                              "STOP", "LOC gray"]
     resumed = port.sent[5].split()
-    driven_s = 0.01 + 3 * LINE_S + 0.001 + 0.01  # the DRIVE, three lines, the ERR line, the STOP
+    driven_s = 0.01 + 3 * port.line_s + 0.001 + 0.01  # the DRIVE, three lines, the ERR line, the STOP
     assert resumed[:3] == side.command(d).split()[:3], "the same pulses"
     assert int(resumed[3]) * 1000 == (side.frames - math.floor(driven_s * 1e6 / d.frame_us)) * d.frame_us
     assert port.sent[6].startswith("TRACK ")
