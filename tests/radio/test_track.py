@@ -13,43 +13,21 @@ import math
 
 import pytest
 
-from ledloc.board import firmware as facts
 from ledloc.board.description import Board
 from ledloc.emu.bench import Bench
-from ledloc.host.client import Reply, ScannerClient
+from ledloc.host.client import ScannerClient
 from ledloc.host.locate import locate
-from ledloc.reference.optics import Model
+from ledloc.host.route import offset_us
+from ledloc.host.track import LINES_MAX, TrackLine, track
+from ledloc.reference.geometry import heading_error_deg
 
 pytestmark = pytest.mark.emulator_only
 
 POSITION_PITCH = 0.25  # issue 15: position p95 within 0.25 pitch ...
 HEADING_DEG = 5.0  # ... and heading within 5 degrees of the true pose
-TRACK_H = "firmware/scanner/track.h"
-LINES_MAX = facts.define(TRACK_H, "TRACK_LINES_MAX")
 WARM_FRAMES = 3  # robot/track.h: every TRACK needs two code frames per axis: the fourth frame fixes
 CYCLE_FRAMES = 5  # four code frames and a check frame
 PERIOD = 4  # the code frames' square waves: lines 4 apart look alike
-
-
-def heading_error(a: float, b: float) -> float:
-    return abs((a - b + 180.0) % 360.0 - 180.0)
-
-
-def fields(line: str) -> dict[str, str]:
-    return dict(word.split("=", 1) for word in line.split()[1:])
-
-
-def track(client: ScannerClient, board: Board, n: int) -> Reply:
-    """TRACK n, its wait bounded by n frames' hold and each frame's radio budget (and a line's wire time)."""
-    frame_s = Model.from_board(board).frame_hold_s() + (
-        board.radio.request_attempts * board.radio.reply_timeout_ms / 1000) + client.wire_time(100)
-    return client.command(f"TRACK {n}", timeout=(n + 1) * frame_s + 1.0)
-
-
-def trk_lines(reply: Reply) -> list[dict[str, str]]:
-    lines = [fields(line) for line in reply.lines if line.startswith("TRK ")]
-    assert len(lines) == len(reply.lines) - 1, f"only TRK lines before the terminal: {reply.lines}"
-    return lines
 
 
 def started(client: ScannerClient, board: Board, bench: Bench, pose: tuple[float, float, float]) -> None:
@@ -58,16 +36,16 @@ def started(client: ScannerClient, board: Board, bench: Bench, pose: tuple[float
     assert fix.ok, fix.terminal
 
 
-def assert_near(line: dict[str, str], true: tuple[float, float, float], what: str) -> None:
-    error = math.hypot(float(line["x"]) - true[0], float(line["y"]) - true[1])
+def assert_near(line: TrackLine, true: tuple[float, float, float], what: str) -> None:
+    error = math.hypot(line.x - true[0], line.y - true[1])
     assert error <= POSITION_PITCH, f"{what}: {line} is {error:.3f} pitch from the true {true}"
-    assert heading_error(float(line["th"]), true[2]) <= HEADING_DEG, f"{what}: {line}, true {true}"
+    assert heading_error_deg(line.heading_deg, true[2]) <= HEADING_DEG, f"{what}: {line}, true {true}"
 
 
 def test_without_a_fix_there_is_no_track(scanner: ScannerClient, bench: Bench, board: Board) -> None:
     """A robot that was never fixed holds no track: TRACK refuses before it shows a frame."""
-    reply = track(scanner, board, 3)
-    assert reply.lines == ("ERR TRACK no-track",), reply.lines
+    result = track(scanner, board, 3)
+    assert result.terminal == "ERR TRACK no-track" and not result.lines, result
 
 
 def test_a_standing_robot_is_tracked_where_it_stands(scanner: ScannerClient, bench: Bench,
@@ -78,12 +56,12 @@ def test_a_standing_robot_is_tracked_where_it_stands(scanner: ScannerClient, ben
     pose = (6.3, 7.6, 41.0)
     started(scanner, board, bench, pose)
     n = 3 * CYCLE_FRAMES
-    reply = track(scanner, board, n)
-    assert reply.terminal == f"OK TRACK n={n}", reply.lines
-    lines = trk_lines(reply)
+    result = track(scanner, board, n)
+    assert result.terminal == f"OK TRACK n={n}", result
+    lines = result.lines
     assert len(lines) == n
-    assert [line["st"] for line in lines[:WARM_FRAMES]] == ["warm"] * WARM_FRAMES
-    statuses = [line["st"] for line in lines[WARM_FRAMES:]]
+    assert [line.status for line in lines[:WARM_FRAMES]] == ["warm"] * WARM_FRAMES
+    statuses = [line.status for line in lines[WARM_FRAMES:]]
     assert set(statuses) <= {"fix", "check"}, statuses
     assert statuses.count("check") >= (n - WARM_FRAMES) // CYCLE_FRAMES
     for line in lines[WARM_FRAMES:]:
@@ -106,17 +84,13 @@ def test_a_robot_driven_straight_is_followed_to_where_it_stops(scanner: ScannerC
     lean = 1.5 * math.sin(math.radians(heading))  # a drive up the floor starts further right and lower
     start = (4.0 + lean, 5.0 - lean, heading)
     started(scanner, board, bench, start)
-    speed_mm_s = 2.5 * board.matrix.pitch_mm
-    full_mm_s = d.no_load_rpm / 60 * math.pi * d.wheel_diameter_mm
-    offset = d.dead_band_us + round(speed_mm_s / full_mm_s * (d.full_speed_offset_us - d.dead_band_us))
-    width = d.neutral_us + offset
+    width = d.neutral_us + round(offset_us(d, 2.5 * board.matrix.pitch_mm))
     assert scanner.command(f"DRIVE {width} {width} 2000").ok
-    reply = track(scanner, board, 20)
-    assert reply.terminal == "OK TRACK n=20", reply.lines
-    lines = trk_lines(reply)
-    assert "lost" not in [line["st"] for line in lines]
-    fixes = [line for line in lines if line["st"] == "fix"]
-    moved = math.hypot(float(fixes[-1]["x"]) - start[0], float(fixes[-1]["y"]) - start[1])
+    result = track(scanner, board, 20)
+    assert result.terminal == "OK TRACK n=20", result
+    assert "lost" not in [line.status for line in result.lines]
+    fixes = [line for line in result.lines if line.status == "fix"]
+    moved = math.hypot(fixes[-1].x - start[0], fixes[-1].y - start[1])
     true = bench.drive.pose
     assert math.hypot(true[0] - start[0], true[1] - start[1]) > 4.0, f"it drove: {true}"
     assert moved > 4.0, f"the fixes followed: {fixes[-1]}"
@@ -133,13 +107,13 @@ def test_a_robot_moved_by_a_whole_period_is_lost_within_one_cycle(scanner: Scann
     first code frames — a wrong track lives at most that long."""
     pose = (5.5, 5.5, 10.0)
     started(scanner, board, bench, pose)
-    reply = track(scanner, board, WARM_FRAMES + 1)
-    assert reply.ok, reply.lines
+    result = track(scanner, board, WARM_FRAMES + 1)
+    assert result.ok, result
     bench.light.pose = (pose[0] + jump[0], pose[1] + jump[1], pose[2])
-    reply = track(scanner, board, WARM_FRAMES + 2 * CYCLE_FRAMES)
-    assert reply.terminal == "ERR TRACK lost", reply.lines
-    lines = trk_lines(reply)
-    assert lines[-1]["st"] == "lost"
+    result = track(scanner, board, WARM_FRAMES + 2 * CYCLE_FRAMES)
+    assert result.terminal == "ERR TRACK lost", result
+    lines = result.lines
+    assert lines[-1].status == "lost"
     assert len(lines) <= WARM_FRAMES + 2 * CYCLE_FRAMES, "caught by the first check frame of its axis"
 
 
@@ -151,10 +125,9 @@ def test_a_robot_moved_by_half_a_period_is_lost_at_its_first_fix(scanner: Scanne
     started(scanner, board, bench, pose)
     assert track(scanner, board, WARM_FRAMES + 1).ok
     bench.light.pose = (pose[0] + 2.5, pose[1], pose[2])
-    reply = track(scanner, board, 2 * CYCLE_FRAMES)
-    assert reply.terminal == "ERR TRACK lost", reply.lines
-    lines = trk_lines(reply)
-    assert [line["st"] for line in lines] == ["warm"] * WARM_FRAMES + ["lost"], lines
+    result = track(scanner, board, 2 * CYCLE_FRAMES)
+    assert result.terminal == "ERR TRACK lost", result
+    assert [line.status for line in result.lines] == ["warm"] * WARM_FRAMES + ["lost"], result
 
 
 @pytest.mark.parametrize("args, reason", [
@@ -171,4 +144,5 @@ def test_bad_arguments_are_refused(scanner: ScannerClient, bench: Bench, board: 
 
 def test_track_zero_shows_nothing(scanner: ScannerClient, bench: Bench, board: Board) -> None:
     started(scanner, board, bench, (7.0, 7.0, 0.0))
-    assert track(scanner, board, 0).lines == ("OK TRACK n=0",)
+    result = track(scanner, board, 0)
+    assert result.terminal == "OK TRACK n=0" and not result.lines, result
