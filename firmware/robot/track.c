@@ -31,7 +31,6 @@
 
 static const uint8_t axis_lines[TRACK_AXES] = { BOARD_MATRIX_COLS, BOARD_MATRIX_ROWS };
 
-
 /* A pose: pitches, and the heading in radians. */
 typedef struct {
     float x, y, th;
@@ -247,13 +246,11 @@ static __attribute__((noinline)) bool fix(radio_track_reply_t *reply)
             break;
         in.valid &= (uint8_t)~(1u << worst);
     }
-    float dx = result.x - track.pose.x, dy = result.y - track.pose.y;
-    if (dx * dx + dy * dy > TRACK_JUMP_PITCH * TRACK_JUMP_PITCH) {
-        reply->used = result.used;
-        return false;
-    }
-    track.pose = (track_pose_t){ result.x, result.y, result.heading_deg * GEO_RAD_PER_DEG };
     reply->used = result.used;
+    float dx = result.x - track.pose.x, dy = result.y - track.pose.y;
+    if (dx * dx + dy * dy > TRACK_JUMP_PITCH * TRACK_JUMP_PITCH)
+        return false;
+    track.pose = (track_pose_t){ result.x, result.y, result.heading_deg * GEO_RAD_PER_DEG };
     return true;
 }
 
