@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from ledloc.board.description import Board
+from ledloc.board.description import Board, load_board
 from ledloc.emu.bench import Bench
 from ledloc.emu.display import Timeline
 from ledloc.host.client import ScannerClient
@@ -31,6 +31,7 @@ pytestmark = [pytest.mark.emulator_only, pytest.mark.heavy]
 POSITION_P95_PITCH = 0.25  # issue 15's goals at up to 2.5 pitch/s (5 cm/s) on rev-a
 HEADING_P95_DEG = 5.0
 GOAL_SPEED = 2.5
+GOAL_BOARD = "rev-a"  # the board the issue's goals are stated for
 # One line may be off by more than the p95 but not by a line: an LDR's fitting offsets span at most one
 # and a half lines (robot/track.h), and the fit over eight LDRs halves a shared error at most.
 LINE_ERROR_MAX_PITCH = 0.6
@@ -45,8 +46,7 @@ def frame_s(board: Board) -> float:
 def top_speed(board: Board) -> float:
     """The issue's 2.5 pitch/s, or on a board with a longer hold the speed that moves an LDR on the
     circle as far per frame as 2.5 pitch/s does on rev-a's frames: within the robot's blur limit."""
-    rev_a_s = 0.195 + FRAME_OVERHEAD_S
-    return min(GOAL_SPEED, GOAL_SPEED * rev_a_s / frame_s(board))
+    return min(GOAL_SPEED, GOAL_SPEED * frame_s(load_board(GOAL_BOARD)) / frame_s(board))
 
 
 def tracked(scanner: ScannerClient, bench: Bench, board: Board, planned: Route) -> TrackRun:
