@@ -13,6 +13,7 @@ import math
 
 import pytest
 
+from ledloc.board import firmware as facts
 from ledloc.board.description import Board
 from ledloc.emu.bench import Bench
 from ledloc.host.client import ScannerClient
@@ -26,7 +27,7 @@ pytestmark = pytest.mark.emulator_only
 POSITION_PITCH = 0.25  # issue 15: position p95 within 0.25 pitch ...
 HEADING_DEG = 5.0  # ... and heading within 5 degrees of the true pose
 WARM_FRAMES = 3  # robot/track.h: every TRACK needs two code frames per axis: the fourth frame fixes
-CYCLE_FRAMES = 5  # four code frames and a check frame
+CYCLE_FRAMES = facts.define("firmware/robot/track.c", "TRACK_CYCLE")  # four code frames and a check frame
 PERIOD = 4  # the code frames' square waves: lines 4 apart look alike
 
 
