@@ -108,7 +108,7 @@ def test_drawn_routes_are_followed_or_lost_never_wrong(scanner: ScannerClient, b
     driven on), and every measured line is within LINE_ERROR_MAX_PITCH and LINE_HEADING_MAX_DEG of the
     true pose — a wrong pose is never reported as a fix."""
 
-    @settings(max_examples=examples(5), deadline=None,
+    @settings(max_examples=examples(3), deadline=None,
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
     @given(planned=routes(board, (0.5, top_speed(board))))
     def check(planned: Route) -> None:

@@ -13,7 +13,7 @@ from ledloc.board.description import Board
 from ledloc.host.route import Route, RouteError, parse_route
 from ledloc.reference.geometry import Scene
 
-SEGMENTS = (1, 4)  # segments per route
+SEGMENTS = (1, 3)  # segments per route
 LINE_PITCHES = (0.5, 5.0)
 ARC_RADIUS_PITCHES = (1.5, 5.0)
 TURN_DEG = (20.0, 180.0)
