@@ -3,7 +3,9 @@
 
 #include "board.h"
 
+#include <avr/interrupt.h>
 #include <avr/io.h>
+#include <avr/sleep.h>
 
 _Static_assert(ADC_CLOCK_HZ >= ADC_CLOCK_MIN_HZ && ADC_CLOCK_HZ <= ADC_CLOCK_MAX_HZ,
                "ADC clock out of 50..200 kHz at this F_CPU with prescaler 128");
@@ -18,6 +20,9 @@ _Static_assert(ADC_CLOCK_HZ >= ADC_CLOCK_MIN_HZ && ADC_CLOCK_HZ <= ADC_CLOCK_MAX
 #define ADC_POLL_CYCLES_MIN 4UL
 #define ADC_POLL_ROUNDS (ADC_CONVERSION_TIMEOUT_US * ((unsigned long)(F_CPU) / 1000000UL) / ADC_POLL_CYCLES_MIN)
 _Static_assert(ADC_POLL_ROUNDS >= 1 && ADC_POLL_ROUNDS <= UINT16_MAX, "ADC poll bound must fit 16 bits");
+
+/* The conversion's interrupt only ends the sleep in adc_read (its flag is cleared by running it). */
+EMPTY_INTERRUPT(ADC_vect);
 
 void adc_init(uint8_t channel_mask)
 {
@@ -44,7 +49,21 @@ uint16_t adc_read(uint8_t channel)
     /* §24.5: MUX changes take effect at the start of the next conversion; none is running here, so
      * the conversion started below samples the new channel. */
     ADMUX = (uint8_t)(ADC_REF_AVCC | (channel & ADC_MUX_MASK));
-    ADCSRA |= _BV(ADSC); /* §24.9.2: start; ADSC reads 1 until the conversion is complete */
+    if (SREG & _BV(SREG_I)) {
+        /* Idle while it converts (§10.1 Table 10-1: the ADC runs in Idle), woken by its interrupt
+         * (§24.9.2 ADIE; or by any other, the poll below takes the rest; a conversion that never
+         * ended, impossible on the chip, by the watchdog's at the latest). SEI then SLEEP (§7.7). */
+        cli();
+        ADCSRA |= (uint8_t)(_BV(ADSC) | _BV(ADIE));
+        set_sleep_mode(SLEEP_MODE_IDLE);
+        sleep_enable();
+        sei();
+        sleep_cpu();
+        sleep_disable();
+        ADCSRA &= (uint8_t)~_BV(ADIE);
+    } else {
+        ADCSRA |= _BV(ADSC); /* §24.9.2: start; ADSC reads 1 until the conversion is complete */
+    }
     for (uint16_t rounds = (uint16_t)ADC_POLL_ROUNDS; ADCSRA & _BV(ADSC);) {
         if (--rounds == 0)
             return ADC_INVALID;

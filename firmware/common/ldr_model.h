@@ -2,7 +2,7 @@
  * The board's LDR and display-duty model as compile-time constants (nothing of it is computed on a
  * board: GCC folds the __builtin_pow/__builtin_log of constants). The robot derives its lit step
  * from it (robot/ldr.c), the scanner the time a frame must be held for the LDRs to decide
- * (scanner/frame_hold.h). The same model as the emulator's LDR part and docs/parts.md:
+ * (common/frame_hold.h). The same model as the emulator's LDR part and docs/parts.md:
  *
  *   R(E) = R10 (E / 10 lx)^-gamma,  G(E) = 1/R(E) + 1/R_dark   (G(0) = 1/R_dark)
  *   counts(G) = 1024 V / AVCC (ATmega328P datasheet §24.7) with the board's divider.

@@ -87,15 +87,16 @@ static uint16_t get_u16(const uint8_t *p)
 }
 
 /* Each type's length, by its number: requests 1..RADIO_TYPES, replies the same numbers with
- * RADIO_REPLY_BIT set (most are their request's; 0x83 is EPOCH_REPLY, DRIVE's is 0x84). */
-#define RADIO_TYPES 8u
+ * RADIO_REPLY_BIT set (most are their request's; 0x83 is EPOCH_REPLY, DRIVE's is 0x84; DECIDE_REQUEST
+ * is answered by a SAMPLE_REPLY: 0x89 is no type). */
+#define RADIO_TYPES 9u
 static const uint8_t lengths[2][RADIO_TYPES] PROGMEM = {
     { RADIO_LEN_SAMPLE_REQUEST, RADIO_LEN_CALIBRATE, RADIO_LEN_DRIVE, RADIO_LEN_POINTS, RADIO_LEN_POINTS,
-      RADIO_LEN_ESTIMATE, RADIO_LEN_GOTO_STEP, RADIO_LEN_TRACK_STEP },
+      RADIO_LEN_ESTIMATE, RADIO_LEN_GOTO_STEP, RADIO_LEN_TRACK_STEP, RADIO_LEN_DECIDE_REQUEST },
     { RADIO_LEN_SAMPLE_REPLY, RADIO_LEN_CAL_REPLY, RADIO_LEN_EPOCH_REPLY, RADIO_LEN_DRIVE_REPLY,
-      RADIO_LEN_POINTS_REPLY, RADIO_LEN_ESTIMATE_REPLY, RADIO_LEN_GOTO_REPLY, RADIO_LEN_TRACK_REPLY },
+      RADIO_LEN_POINTS_REPLY, RADIO_LEN_ESTIMATE_REPLY, RADIO_LEN_GOTO_REPLY, RADIO_LEN_TRACK_REPLY, 0u },
 };
-_Static_assert(RADIO_MSG_TRACK_STEP == RADIO_TYPES && RADIO_MSG_TRACK_REPLY == (RADIO_REPLY_BIT | RADIO_TYPES)
+_Static_assert(RADIO_MSG_DECIDE_REQUEST == RADIO_TYPES && RADIO_MSG_TRACK_REPLY == (RADIO_REPLY_BIT | 8u)
                    && RADIO_MSG_EPOCH_REPLY == (RADIO_REPLY_BIT | 3u)
                    && RADIO_MSG_DRIVE_REPLY == (RADIO_REPLY_BIT | 4u),
                "the length table's order is the types' numbers");
@@ -302,6 +303,7 @@ radio_result_t radio_proto_parse_request(const uint8_t *buf, uint8_t len, radio_
     msg->epoch = get_u16(&buf[RADIO_OFF_EPOCH]);
     switch (msg->type) {
     case RADIO_MSG_SAMPLE_REQUEST:
+    case RADIO_MSG_DECIDE_REQUEST:
     case RADIO_MSG_TRACK_STEP: /* its value in the same place: sample_request.frame */
         msg->u.sample_request.frame = get_u16(&buf[OFF_REQ_VALUE]);
         break;

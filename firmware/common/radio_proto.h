@@ -56,6 +56,7 @@ typedef enum {
     RADIO_MSG_ESTIMATE = 0x06,       /* scanner -> robot: estimate the pose from the points held */
     RADIO_MSG_GOTO_STEP = 0x07,      /* scanner -> robot: drive one leg toward a point of the floor */
     RADIO_MSG_TRACK_STEP = 0x08,     /* scanner -> robot: a tracking pattern is shown: sample, fix, say what next */
+    RADIO_MSG_DECIDE_REQUEST = 0x09, /* scanner -> robot: a frame was just shown: decide it (SAMPLE_REPLY) */
     RADIO_MSG_SAMPLE_REPLY = 0x81,   /* robot -> scanner */
     RADIO_MSG_CAL_REPLY = 0x82,      /* robot -> scanner */
     RADIO_MSG_EPOCH_REPLY = 0x83,    /* robot -> scanner: the request was for another epoch; mine is */
@@ -82,6 +83,7 @@ typedef enum {
 #define RADIO_LEN_GOTO_STEP      (RADIO_REQUEST_HEADER_LEN + 6u + RADIO_TAG_LEN)                     /* 22 */
 #define RADIO_LEN_GOTO_REPLY     (RADIO_REPLY_HEADER_LEN + 3u + RADIO_TAG_LEN)                       /* 13 */
 #define RADIO_LEN_TRACK_STEP     (RADIO_REQUEST_HEADER_LEN + 2u + RADIO_TAG_LEN)                     /* 18 */
+#define RADIO_LEN_DECIDE_REQUEST (RADIO_REQUEST_HEADER_LEN + 2u + RADIO_TAG_LEN)                     /* 18 */
 #define RADIO_LEN_TRACK_REPLY    (RADIO_REPLY_HEADER_LEN + 4u + 4u * RADIO_TRACK_FLOATS + RADIO_TAG_LEN) /* 26 */
 /* POINTS: the estimator's input, exact (docs/radio-protocol.md "Points"). An LDR's point is the
  * centroid of the n LEDs it stands for, (sum_col / n, sum_row / n) in pitches; the LED rule sends its
@@ -238,7 +240,7 @@ typedef enum {
     RADIO_ERR_FIELD,   /* a field out of range (sensor count, level, padding, reserved bits) */
 } radio_result_t;
 
-/* A request as the scanner builds it: SAMPLE_REQUEST's value is the frame, CALIBRATE's the step,
+/* A request as the scanner builds it: SAMPLE_REQUEST's and DECIDE_REQUEST's value is the frame, CALIBRATE's the step,
  * ESTIMATE's the estimator | valid << 8, TRACK_STEP's the pattern | frame << 8; DRIVE's body is `drive`, GOTO_STEP's `go`, POINTS_*'s the words `points`
  * points at (the caller's: a request on the stack stays small on the exchange's deep path). */
 typedef struct {

@@ -48,9 +48,7 @@ _Static_assert(LDR_DIVIDER_IMPEDANCE_OK,
 
 static const uint8_t ldr_channel[LDR_COUNT] = BOARD_ADC_LDR_CHANNELS;
 
-/* One round converts every LDR once; enough rounds to span one refresh period of the floor. */
-#define LDR_ROUND_US ((unsigned long)LDR_COUNT * ADC_CONVERSION_US)
-#define LDR_REFRESH_US (1000000UL / BOARD_MATRIX_REFRESH_HZ)
+/* Enough rounds (ldr.h) to span one refresh period of the floor. */
 #define LDR_SAMPLE_ROUNDS ((LDR_REFRESH_US + LDR_ROUND_US - 1UL) / LDR_ROUND_US)
 /* The dark reference averages twice as long (the floor is off: only noise to average). */
 #define LDR_CAL_ROUNDS (2UL * LDR_SAMPLE_ROUNDS)
@@ -88,8 +86,7 @@ void ldr_init(void)
     adc_disable(); /* on only while sampling */
 }
 
-/* Mean of `rounds` round-robin conversions per LDR. */
-static void sample_rounds(uint16_t out[LDR_COUNT], uint8_t rounds)
+void ldr_sample_rounds(uint16_t out[LDR_COUNT], uint8_t rounds)
 {
     uint16_t sum[LDR_COUNT] = { 0 };
     bool bad[LDR_COUNT] = { false };
@@ -111,7 +108,7 @@ static void sample_rounds(uint16_t out[LDR_COUNT], uint8_t rounds)
 
 void ldr_sample(uint16_t raw[LDR_COUNT])
 {
-    sample_rounds(raw, (uint8_t)LDR_SAMPLE_ROUNDS);
+    ldr_sample_rounds(raw, (uint8_t)LDR_SAMPLE_ROUNDS);
 }
 
 uint8_t ldr_lit_bits(const uint16_t raw[LDR_COUNT])
@@ -128,7 +125,7 @@ uint8_t ldr_lit_bits(const uint16_t raw[LDR_COUNT])
 
 void ldr_calibrate(uint16_t new_step)
 {
-    sample_rounds(dark, (uint8_t)LDR_CAL_ROUNDS);
+    ldr_sample_rounds(dark, (uint8_t)LDR_CAL_ROUNDS);
     step = new_step != 0 ? new_step : (uint16_t)LDR_DEFAULT_STEP;
     cal_state = (uint8_t)(RADIO_CAL_CALIBRATED | (new_step != 0 ? RADIO_CAL_STEP_SET : 0u));
     set_thresholds();

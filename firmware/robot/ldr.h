@@ -22,6 +22,7 @@
 #ifndef LEDLOC_ROBOT_LDR_H
 #define LEDLOC_ROBOT_LDR_H
 
+#include "adc.h"
 #include "board.h"
 #include "radio_proto.h"
 
@@ -33,6 +34,11 @@
 #define LDR_COUNT BOARD_ADC_LDR_COUNT
 _Static_assert(LDR_COUNT >= 1 && LDR_COUNT <= RADIO_MAX_SENSORS, "robot: 1..8 LDRs (one lit bit each)");
 
+/* One round converts every LDR once (round robin, ADC_CONVERSION_US each on the chip); the floor's
+ * refresh period, the time in which every LED of a frame has been lit once. */
+#define LDR_ROUND_US ((unsigned long)LDR_COUNT * ADC_CONVERSION_US)
+#define LDR_REFRESH_US (1000000UL / BOARD_MATRIX_REFRESH_HZ)
+
 /* Pins, ADC (AVCC reference, prescaler 128) and the uncalibrated defaults. */
 void ldr_init(void);
 
@@ -40,6 +46,9 @@ void ldr_init(void);
  * one refresh period of the floor (the LED multiplexing ripple averages out). raw[k] is 0..1023 or
  * RADIO_RAW_INVALID. Turns the ADC on and off again (it must be off in sleep, §10.10.1). */
 void ldr_sample(uint16_t raw[LDR_COUNT]);
+
+/* The mean of `rounds` (1..16) round-robin conversions per LDR, as ldr_sample. */
+void ldr_sample_rounds(uint16_t raw[LDR_COUNT], uint8_t rounds);
 
 /* Bit k set: LDR k is lit (invalid levels are never lit). */
 uint8_t ldr_lit_bits(const uint16_t raw[LDR_COUNT]);

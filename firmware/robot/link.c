@@ -2,6 +2,7 @@
 #include "link.h"
 
 #include "board.h"
+#include "decide.h"
 #include "goto.h"
 #include "ldr.h"
 #include "nrf24.h"
@@ -74,15 +75,19 @@ static void answer(const radio_msg_t *request, radio_msg_t *reply)
     reply->seq = request->seq;
     uint8_t reset = watchdog_reset_flags();
 
-    if (request->type == RADIO_MSG_SAMPLE_REQUEST) {
+    if (request->type == RADIO_MSG_SAMPLE_REQUEST || request->type == RADIO_MSG_DECIDE_REQUEST) {
         radio_sample_reply_t *r = &reply->u.sample_reply;
         uint16_t raw[LDR_COUNT];
-        ldr_sample(raw);
+        if (request->type == RADIO_MSG_DECIDE_REQUEST) {
+            r->lit = decide_frame(raw); /* robot/decide.h: as soon as proven, by the hold at the latest */
+        } else {
+            ldr_sample(raw);
+            r->lit = ldr_lit_bits(raw);
+        }
         reply->type = RADIO_MSG_SAMPLE_REPLY;
         r->frame = request->u.sample_request.frame;
         r->cal = ldr_cal_state();
         r->sensors = LDR_COUNT;
-        r->lit = ldr_lit_bits(raw);
         for (uint8_t k = 0; k < LDR_COUNT; k++)
             r->raw[k] = raw[k];
         r->reset = reset;

@@ -36,6 +36,7 @@
  * (nrf24_alive) and starts over if the chip has lost its configuration at the end of its reset.
  */
 #include "board.h"
+#include "decide.h"
 #include "host.h"
 #include "ldr.h"
 #include "link.h"
@@ -236,6 +237,7 @@ int main(void)
     EICRA = (uint8_t)((EICRA & ~INT0_SENSE_MASK) | INT0_SENSE_LOW_LEVEL);
 
     ldr_init();
+    decide_init();
     link_init();
     pose_init();
     host_init();

@@ -174,32 +174,31 @@ typedef enum {
     SCAN_ROBOT_RESET, /* a reply says the robot lost its calibration (recalibrate.h): scan again */
 } scan_end_t;
 
-/* How a frame is shown: the decoder phase held (DISPLAY_ALL_PHASES: multiplexed) and the hold. */
-typedef struct {
-    uint8_t phase;
-    uint32_t hold_us;
-} locate_showing_t;
+/* A frame's hold of 0: the robot decides the frame as soon as its samples prove it, by the hold at the
+ * latest (robot/decide.h: DECIDE_REQUEST): every search frame. The check frames keep the hold: check.h
+ * weighs their levels, not only their bits, against how far an LDR settles in one hold. */
+#define LOCATE_DECIDED 0UL
 
-static const locate_showing_t multiplexed = { DISPLAY_ALL_PHASES, FRAME_HOLD_US };
-
-/* Show a pattern, hold it for the LDRs to settle, and sample the robot (the floor blanked when it
- * fails: ERR RADIO sent, or the robot reset). *frame gets the frame's number; during_hold (or NULL)
- * runs while the frame is held (the previous frame's trace goes out). */
-static scan_end_t show_and_sample(const frame_t *pattern, locate_showing_t how, radio_stopwatch_t *sw,
+/* Show a pattern in one decoder phase (DISPLAY_ALL_PHASES: multiplexed), hold it hold_us for the LDRs
+ * to settle (or have the robot decide it: LOCATE_DECIDED), and sample the robot (the floor blanked when
+ * it fails: ERR RADIO sent, or the robot reset). *frame gets the frame's number; during_hold (or NULL)
+ * runs while the frame is held (the previous frame's trace goes out), or before the robot is asked to
+ * decide it. (Scalars, not a struct by value: the scan's stack is the scanner's deepest.) */
+static scan_end_t show_and_sample(const frame_t *pattern, uint8_t phase, uint32_t hold_us, radio_stopwatch_t *sw,
                                   locate_cost_t *cost, radio_reply_t *reply, uint16_t *frame,
                                   void (*during_hold)(void))
 {
     uint32_t shown_at = radio_stopwatch_us(sw);
-    display_show_held(pattern, how.phase);
+    display_show_held(pattern, phase);
     display_sync();
     *frame = radio_cmd_frame_shown();
     uint32_t held_from = radio_stopwatch_us(sw);
     if (during_hold)
         during_hold();
-    radio_stopwatch_wait_until(sw, held_from + how.hold_us);
+    radio_stopwatch_wait_until(sw, held_from + hold_us);
     cost->show_us += radio_stopwatch_us(sw) - shown_at;
 
-    radio_outcome_t outcome = radio_sample(*frame, reply);
+    radio_outcome_t outcome = radio_sample(*frame, hold_us == LOCATE_DECIDED, reply);
     cost->radio_us += reply->t_us;
     cost->retries = (uint16_t)(cost->retries + reply->retries);
     if (outcome != RADIO_DONE) {
@@ -240,7 +239,8 @@ static scan_end_t scan(const locate_request_t *req, radio_stopwatch_t *sw, locat
 
     search_begin(&search, (search_strategy_t)req->strategy);
     while (search_next_frame(&search, &pattern)) {
-        scan_end_t end = show_and_sample(&pattern, multiplexed, sw, cost, &reply, &frame, put_traced);
+        scan_end_t end =
+            show_and_sample(&pattern, DISPLAY_ALL_PHASES, LOCATE_DECIDED, sw, cost, &reply, &frame, put_traced);
         if (end != SCAN_DONE)
             return end;
         search_feed(&search, reply.lit_bits, reply.raw);
@@ -255,7 +255,8 @@ static scan_end_t scan(const locate_request_t *req, radio_stopwatch_t *sw, locat
     for (uint8_t c = 0; c < CHECK_FRAMES || (c < CHECK_MAX_FRAMES && checks->lit[CHECK_DARK]); c++) {
         (c == CHECK_FULL ? frame_fill : frame_clear)(&pattern); /* the floor lit, else dark */
         display_sinks(c != CHECK_SINKS_OFF);
-        scan_end_t end = show_and_sample(&pattern, multiplexed, sw, cost, &reply, &frame, put_traced);
+        scan_end_t end =
+            show_and_sample(&pattern, DISPLAY_ALL_PHASES, FRAME_HOLD_US, sw, cost, &reply, &frame, put_traced);
         display_sinks(true);
         if (end != SCAN_DONE)
             return end;
@@ -343,12 +344,12 @@ static bool verify_leds(const est_result_t *fix, const check_findings_t *finding
     frame_t pattern;
     radio_reply_t reply;
     uint16_t frame;
-    locate_showing_t held = { 0, VERIFY_HOLD_US };
+    uint8_t phase = 0;
     locate_cost_t own = { 0, 0, 0 }; /* show_us and radio_us stay the scan's; verify_us is the total */
     scan_end_t end = SCAN_DONE;
     verify_plan(&late.verify, fix, search_result(&search), findings->stray, findings->blind);
-    while (end == SCAN_DONE && verify_next(&late.verify, &pattern, &held.phase)) {
-        end = show_and_sample(&pattern, held, sw, &own, &reply, &frame, NULL);
+    while (end == SCAN_DONE && verify_next(&late.verify, &pattern, &phase)) {
+        end = show_and_sample(&pattern, phase, VERIFY_HOLD_US, sw, &own, &reply, &frame, NULL);
         if (end == SCAN_DONE)
             verify_feed(&late.verify, reply.raw);
     }

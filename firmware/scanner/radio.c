@@ -2,6 +2,7 @@
 #include "radio.h"
 
 #include "board.h"
+#include "frame_hold.h"
 #include "nrf24.h"
 #include "pairing.h"
 #include "progmem.h"
@@ -122,6 +123,16 @@ static radio_result_t decode_reply(radio_slot_t *slot, uint8_t len, uint16_t fir
     return r == RADIO_OK ? parse_in_place(slot, len, s) : r;
 }
 
+/* How long an attempt listens for its reply: a DECIDE_REQUEST's comes when the robot has decided the
+ * frame, at the latest after the hold and one more sample (robot/decide.h; a sample takes under half
+ * a reply timeout, robot/ldr.c), so it listens the hold and a reply timeout longer. */
+#define RADIO_DECIDE_LISTEN_US (FRAME_HOLD_US + RADIO_REPLY_TIMEOUT_US + RADIO_REPLY_TIMEOUT_US)
+
+static uint32_t listen_us(uint8_t type)
+{
+    return type == RADIO_MSG_DECIDE_REQUEST ? RADIO_DECIDE_LISTEN_US : RADIO_REPLY_TIMEOUT_US;
+}
+
 /* Send *request (session and sequence filled in here) until a reply of reply_type that `accept`
  * takes arrives. *retries and *t_us as in radio.h. */
 static radio_outcome_t exchange(radio_request_t *request, uint8_t reply_type, radio_slot_t *slot,
@@ -157,6 +168,10 @@ static radio_outcome_t exchange(radio_request_t *request, uint8_t reply_type, ra
         if (attempt > 0 && !resync) /* an attempt after an EPOCH_REPLY is no retry */
             tries++;
         resync = false;
+        /* A frame shown for a hold already has settled: the attempts after that only sample it
+         * (a lost decision is not waited for a second time). */
+        if (request->type == RADIO_MSG_DECIDE_REQUEST && attempt_start >= FRAME_HOLD_US)
+            request->type = RADIO_MSG_SAMPLE_REQUEST;
         if (++seq == 0) /* the sequence wrapped: a new session, never an old (session, seq) */
             session = pairing_advance();
         request->session = session;
@@ -180,12 +195,15 @@ static radio_outcome_t exchange(radio_request_t *request, uint8_t reply_type, ra
         }
 
         nrf24_listen();
-        while (radio_stopwatch_us(&sw) - attempt_start < RADIO_REPLY_TIMEOUT_US) {
+        while (radio_stopwatch_us(&sw) - attempt_start < listen_us(request->type)) {
             uint8_t len, pipe;
             nrf24_rx_t rx = nrf24_receive(wire, &len, &pipe);
             if (rx == NRF24_RX_EMPTY) {
                 watchdog_kick(); /* waiting for the reply (scanner/main.c: the watchdog) */
-                _delay_us(RADIO_RX_POLL_US);
+                if (request->type == RADIO_MSG_DECIDE_REQUEST)
+                    radio_time_doze(); /* a decision takes tens of ms: poll each display tick */
+                else
+                    _delay_us(RADIO_RX_POLL_US);
                 continue;
             }
             if (rx == NRF24_RX_NO_RESPONSE) {
@@ -245,9 +263,10 @@ static bool accept_cal(const radio_request_t *request, const radio_msg_t *reply)
     return sensors_expected(reply->u.cal_reply.sensors);
 }
 
-radio_outcome_t radio_sample(uint16_t frame, radio_reply_t *out)
+radio_outcome_t radio_sample(uint16_t frame, bool decide, radio_reply_t *out)
 {
-    radio_request_t request = { .type = RADIO_MSG_SAMPLE_REQUEST, .value = frame };
+    radio_request_t request = { .type = decide ? RADIO_MSG_DECIDE_REQUEST : RADIO_MSG_SAMPLE_REQUEST,
+                                .value = frame };
     radio_slot_t slot;
     memset(out, 0, sizeof *out);
 

@@ -71,8 +71,10 @@ void radio_init(void);
  * does), else verifies it by read-back. *err: the last failure (NRF24_OK when up). */
 bool radio_check(nrf24_err_t *err);
 
-/* Ask the robot to sample its LDRs for `frame` (the frame on display now). */
-radio_outcome_t radio_sample(uint16_t frame, radio_reply_t *reply);
+/* Ask the robot to sample its LDRs for `frame` (the frame on display now): at once (SAMPLE_REQUEST),
+ * or decide: the frame was just shown, the robot answers when its samples prove every LDR's answer,
+ * by the frame hold at the latest (DECIDE_REQUEST, robot/decide.h). */
+radio_outcome_t radio_sample(uint16_t frame, bool decide, radio_reply_t *reply);
 
 /* Ask the robot to take its dark reference now (the floor must be dark and settled).
  * step: the lit threshold's conductance step (Q12 of 1 / R_fixed), 0 = the robot's board default. */

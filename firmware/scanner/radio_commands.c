@@ -137,7 +137,7 @@ void radio_cmd_sample(hostproto_args_t *args)
         return;
 
     radio_reply_t reply;
-    radio_outcome_t outcome = radio_sample((uint16_t)frame, &reply);
+    radio_outcome_t outcome = radio_sample((uint16_t)frame, false, &reply);
     if (outcome != RADIO_DONE) {
         radio_cmd_error(outcome);
         return;
@@ -244,7 +244,7 @@ bool radio_cmd_keep_alive(uint16_t ms)
         if (ms == 0)
             return true;
         radio_reply_t reply;
-        radio_outcome_t outcome = radio_sample(0, &reply);
+        radio_outcome_t outcome = radio_sample(0, false, &reply);
         if (outcome != RADIO_DONE) {
             radio_cmd_error(outcome);
             return false;

@@ -47,23 +47,26 @@ uint32_t radio_stopwatch_us(radio_stopwatch_t *sw)
     return sw->counts * RADIO_TIME_US_PER_COUNT;
 }
 
+void radio_time_doze(void)
+{
+    /* Sleep only with a periodic wake source: the display tick (Timer2 compare A, §18.11.6), which
+     * comes at least every phase period, far more often than the stopwatch's period. */
+    if (!(SREG & _BV(SREG_I)) || !(TIMSK2 & _BV(OCIE2A)))
+        return;
+    /* SEI then SLEEP: an interrupt pending at SEI still wakes the sleep (§7.7). */
+    cli();
+    set_sleep_mode(SLEEP_MODE_IDLE);
+    sleep_enable();
+    sei();
+    sleep_cpu();
+    sleep_disable();
+}
+
 void radio_stopwatch_wait_until(radio_stopwatch_t *sw, uint32_t until_us)
 {
-    /* Sleep only with a periodic wake source: the display tick (Timer2 compare A, §18.11.6). */
-    bool can_sleep = (SREG & _BV(SREG_I)) && (TIMSK2 & _BV(OCIE2A));
     while (radio_stopwatch_us(sw) < until_us) {
         watchdog_kick(); /* a long wait is progress (scanner/main.c: the watchdog) */
-        if (!can_sleep)
-            continue;
-        /* Sleep until the next interrupt: the display tick comes at least every phase period, far
-         * more often than the stopwatch's period. SEI then SLEEP: an interrupt pending at SEI still
-         * wakes the sleep (§7.7). */
-        cli();
-        set_sleep_mode(SLEEP_MODE_IDLE);
-        sleep_enable();
-        sei();
-        sleep_cpu();
-        sleep_disable();
+        radio_time_doze();
     }
 }
 

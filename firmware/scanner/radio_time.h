@@ -29,6 +29,10 @@ void radio_stopwatch_start(radio_stopwatch_t *sw);
 /* µs since radio_stopwatch_start (read at least every RADIO_TIME_WRAP_US). */
 uint32_t radio_stopwatch_us(radio_stopwatch_t *sw);
 
+/* Sleep (idle) until the next interrupt when the display's tick runs (at most a phase period), else
+ * return at once: the pause of a polling loop that lets the CPU rest. */
+void radio_time_doze(void);
+
 /* Wait until the stopwatch reads `until_us` (asleep as radio_time_wait_us). */
 void radio_stopwatch_wait_until(radio_stopwatch_t *sw, uint32_t until_us);
 

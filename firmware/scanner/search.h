@@ -10,7 +10,7 @@
  *     search_begin(&s, SEARCH_GRAY);
  *     while (search_next_frame(&s, &pattern)) {
  *         display_show(&pattern); display_sync(); ... settle ...
- *         radio_sample(frame_no++, &reply);             (the robot's per-LDR bits and levels)
+ *         radio_sample(frame_no++, true, &reply);           (the robot's per-LDR bits and levels)
  *         search_feed(&s, reply.lit_bits, reply.raw);
  *     }
  *     const search_result_t *res = search_result(&s);   (res->status, res->sensor[k], ...)

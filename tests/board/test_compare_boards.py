@@ -44,12 +44,17 @@ def test_a_revision_against_itself_has_no_regression() -> None:
 
 
 def test_rev_b_regresses_on_fix_time_as_its_ldr_predicts() -> None:
-    hold_a, hold_b = (Model.from_board(load_board(r)).frame_hold_s() for r in ("rev-a", "rev-b"))
-    assert hold_b / hold_a > 1.25, "the oracle: rev-b's frames must be held over 25 % longer"
+    """rev-b's LDR is slower: its fix takes longer by at least its slower time constant's ratio (every
+    decision the robot takes early waits on the lag) and at most by its frame hold's (the worst case,
+    which the check frames keep)."""
+    boards = [load_board(r) for r in ("rev-a", "rev-b")]
+    hold_a, hold_b = (Model.from_board(b).frame_hold_s() for b in boards)
+    tau_a, tau_b = (max(b.ldr.tau_rise_ms, b.ldr.tau_decay_ms) for b in boards)
+    assert hold_b / hold_a > 1.25 and tau_b / tau_a > 1.25, "the oracle: rev-b's LDR must be over 25 % slower"
     done = compare("rev-a", "rev-b")
     assert done.returncode == 1
     a, b, verdict = rows(done.stdout)["fix_sim_median_s"]
-    assert verdict == "REGRESSION" and b / a == pytest.approx(hold_b / hold_a, rel=0.05)
+    assert verdict == "REGRESSION" and tau_b / tau_a <= b / a <= hold_b / hold_a * 1.05, (a, b)
     assert re.search(r"rev-b regresses against rev-a on .*fix_sim_median_s", done.stderr)
 
 

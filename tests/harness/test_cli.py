@@ -463,8 +463,9 @@ def test_trace_writes_a_vcd_and_a_radio_log_of_the_fix(board: Board, tmp_path: P
 
 @pytest.mark.emulator_only
 def test_bench_writes_the_figures_and_they_are_consistent(board: Board, tmp_path: Path) -> None:
-    """The documented keys; a default fix takes, in simulated time, at least its frames' holds and at
-    most the board's scan budget (plus the host exchange), so sim-per-wall / fixes-per-s lies there."""
+    """The documented keys; a default fix takes, in simulated time, at least its check frames' holds
+    (the search's frames the robot decides sooner) and at most the board's scan budget (plus the host
+    exchange), so sim-per-wall / fixes-per-s lies there."""
     out = tmp_path / "bench.json"
     done = ledloc("bench", "--board", str(board.path), "--runs", "1", "--fixes", "2", "--json",
                   "--out", str(out))
@@ -475,9 +476,8 @@ def test_bench_writes_the_figures_and_they_are_consistent(board: Board, tmp_path
                 "suite_poses_per_s"):
         assert figures[key] > 0, key
     sim_per_fix = figures["sim_per_wall_fix"] / figures["fixes_per_s"]
-    frames = 4 * math.ceil(math.log2(board.matrix.cols))  # Gray + complements, both axes (16x16: 16)
     hold_s = Reference.of(board).design.frame_hold_s()
-    assert frames * hold_s <= sim_per_fix <= board.timing.scan_budget_ms / 1000 + 0.1
+    assert CHECK_FRAMES * hold_s <= sim_per_fix <= board.timing.scan_budget_ms / 1000 + 0.1
 
 
 def test_a_busy_serial_port_is_refused_as_busy() -> None:

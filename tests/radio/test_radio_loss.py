@@ -53,8 +53,11 @@ def test_total_loss_ends_the_fix_in_one_bounded_error(rig, board) -> None:  # no
         bench.air.set_faults(drop=0.0)
     assert fix.terminal == "ERR RADIO no-reply"
     r = board.radio
-    # the first frame's exchange gives up after every attempt's reply timeout: one frame, not a scan
-    one_frame = Reference.of(board).design.frame_hold_s() + r.request_attempts * r.reply_timeout_ms / 1000
+    # the first frame's exchange gives up after every attempt's reply timeout: one frame, not a scan (a
+    # search frame's first attempt asks the robot to decide it and listens the hold and two reply
+    # timeouts; the frame is then settled, and the retries sample it: firmware/scanner/radio.c)
+    one_frame = (Reference.of(board).design.frame_hold_s()
+                 + (r.request_attempts + 1) * r.reply_timeout_ms / 1000)
     assert took <= one_frame + 2 / board.matrix.refresh_hz + 0.05
     # ... and only after every one of the board file's attempts has waited its whole reply timeout
     assert took >= one_frame, f"gave up after {took:.3f} s: fewer than {r.request_attempts} attempts"

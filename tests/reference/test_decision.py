@@ -95,7 +95,7 @@ def test_reading_inverts_the_divider(sensor: decision.Sensor) -> None:
 
 
 def test_hold_is_todays_frame_hold_then_one_sample(sensor: decision.Sensor) -> None:
-    hold = sensor.model.frame_hold_s()  # firmware/scanner/frame_hold.h's derivation
+    hold = sensor.model.frame_hold_s()  # firmware/common/frame_hold.h's derivation
     held = sensor.hold_samples() * sensor.sample_s
     assert hold + sensor.sample_s <= held + 1e-12 < hold + 2 * sensor.sample_s
 

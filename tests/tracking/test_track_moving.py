@@ -61,7 +61,7 @@ POSES_PER_HOLD = 12  # the true pose sampled this often over each frame's hold (
 
 def wrong_decisions(run: TrackRun, bench: Bench, board: Board) -> list[str]:
     """Each line's LDR decisions (its ``lit``) against what the light demanded. The hold guarantees (and
-    the firmware derives it so, scanner/frame_hold.h) that an LDR whose light stayed outside the
+    the firmware derives it so, common/frame_hold.h) that an LDR whose light stayed outside the
     decision band on one side for the whole hold before its sample decides that side, whatever it saw
     before; the LDR's conductance is monotone in its light, so light that moves but stays on that side
     only decides it sooner. So for each line: the frame's LEDs, as the matrix part lit them over the

@@ -68,16 +68,19 @@ def recovery_budget_s(board: Board, strategy: str, frame_hold_s: float, recoveri
 
 
 def answer_budget_s(board: Board, strategy: str, frame_hold_s: float, verify: bool = False) -> float:
-    """The longest a LOC may take on this board: every frame held, one refresh to show it, and its
-    sample exchange at the radio's full retry budget; the estimate's exchanges with the robot at the
-    same budget; plus the host reply budget for the rest. With VERIFY, its frames (held longer: at
+    """The longest a LOC may take on this board: every frame held (or decided by the robot, by the hold
+    at the latest), one refresh to show it, and its sample exchange at the radio's full retry budget,
+    plus one reply timeout (a decided frame's first attempt listens the hold and two reply timeouts,
+    its retries sample: firmware/scanner/radio.c); the estimate's exchanges with the robot at the
+    radio's budget; plus the host reply budget for the rest. With VERIFY, its frames (held longer: at
     most twice the frame hold, verify.h) and the settling after."""
     frames = worst_case_frames(strategy, board.matrix.rows, board.matrix.cols) + CHECK_MAX_FRAMES
     refresh_s = 1 / board.matrix.refresh_hz
-    exchange_s = board.radio.request_attempts * board.radio.reply_timeout_ms / MS_PER_S
+    timeout_s = board.radio.reply_timeout_ms / MS_PER_S
+    exchange_s = board.radio.request_attempts * timeout_s
     verify_s = (VERIFY_MAX_ITEMS + 1) * (2 * frame_hold_s + refresh_s + exchange_s) if verify else 0.0
-    return (frames * (frame_hold_s + refresh_s + exchange_s) + FIX_EXCHANGES_MAX * exchange_s + verify_s
-            + board.timing.host_reply_budget_ms / MS_PER_S)
+    return (frames * (frame_hold_s + refresh_s + exchange_s + timeout_s) + FIX_EXCHANGES_MAX * exchange_s
+            + verify_s + board.timing.host_reply_budget_ms / MS_PER_S)
 
 
 @dataclass(frozen=True)

@@ -392,7 +392,7 @@ class Model:
 
     def frame_hold_s(self) -> float:
         """How long a frame must be held so that an LDR decides right whatever it saw before, whenever
-        its light is outside [threshold / band, threshold x band] (firmware/scanner/frame_hold.h gives
+        its light is outside [threshold / band, threshold x band] (firmware/common/frame_hold.h gives
         the derivation); whole milliseconds, rounded up, as the firmware holds it."""
         w_on, w_off = self._weights()
         tau_avg = 1.0 / (w_on + w_off)

@@ -25,9 +25,12 @@ from ledloc.runs.environment import Environment
 # The device prints coordinates with three decimals and headings with two, computes in IEEE float:
 POSITION_TOLERANCE = 2e-3  # pitches
 HEADING_TOLERANCE_DEG = 0.02
-# Per frame, show_and_sample first fills the back buffer (display_show_held: well under one refresh
-# period) and then display_sync waits at most one refresh period for the swap: two in all.
-REFRESH_ALLOWANCE = 2
+# Per frame, show_and_sample first fills the back buffer (display_show_held: under one refresh period)
+# and then display_sync waits for the swap at the next refresh's start: at most one refresh period and
+# the fill. Measured on rev-a: ~2 refreshes a frame when the frames' ends lock to the refresh (a frame
+# the robot decides ends a whole number of refresh periods after its request, robot/decide.h, so the
+# next fill ends just after a refresh began); one more as margin for the stopwatch reads and the ISR.
+REFRESH_ALLOWANCE = 3
 BOUND_SEARCH_PITCHES = 8.0  # the reach of one LED is looked for within this lateral offset
 BISECTIONS = 60
 
@@ -322,15 +325,19 @@ def check_accuracy(ref: Reference, pose: Pose, fix: Fix) -> None:
 
 
 def check_timing(ref: Reference, fix: Fix, sim_elapsed_s: float) -> None:
-    """The device-timed scan is frames x (hold + at most one refresh to show) + the radio exchanges,
-    and fits inside the simulated time the command took."""
+    """The device-timed scan is the check frames' holds + at most a refresh or two per frame to show
+    it + the radio exchanges (the search's frames are decided by the robot inside theirs, by the hold
+    at the latest: robot/decide.h), and fits inside the simulated time the command took."""
     hold_us = ref.design.frame_hold_s() * 1e6
     require(fix.hold_us == round(hold_us),
             f"device hold {fix.hold_us} us, the LDR model says {hold_us:.0f} us")
     refresh_us = 1e6 / ref.board.matrix.refresh_hz
-    frames = fix.frame_count + len(fix.checks or ())
-    longest_us = frames * (hold_us + REFRESH_ALLOWANCE * refresh_us)
-    require(frames * hold_us <= fix.show_us <= longest_us, fix.terminal)
+    held = len(fix.checks or ())
+    frames = fix.frame_count + held
+    longest_us = held * hold_us + frames * REFRESH_ALLOWANCE * refresh_us
+    require(held * hold_us <= fix.show_us <= longest_us, (
+        f"{fix.terminal}: shown {fix.show_us} us, want {held} check frames' holds "
+        f"({held * hold_us:.0f} us) + up to {REFRESH_ALLOWANCE} refreshes a frame"))
     overhead_us = fix.scan_us - fix.show_us - fix.radio_us
     # the rest is the search's and the estimate's arithmetic: a few ms per fix, never negative
     require(0 <= overhead_us <= frames * refresh_us + ref.board.timing.host_reply_budget_ms * 1e3,

@@ -1,5 +1,6 @@
 /*
- * How long the scanner holds each frame before it asks the robot what its LDRs saw: just long enough
+ * How long a frame is held before the robot's LDRs are sampled (the scanner's check frames; the robot's
+ * fallback when its samples do not prove a frame sooner, robot/decide.h): just long enough
  * for every LDR to reach the right decision, derived at compile time from the board's LDR, optics and
  * display constants (common/ldr_model.h); never a fixed guess.
  *
@@ -23,16 +24,22 @@
 #include "board.h"
 #include "ldr_model.h"
 
-#if !defined(BOARD_OPTICS_LED_INTENSITY_CD) || !defined(BOARD_ROBOT_SENSOR_HEIGHT_MM) \
+/* The LDRs' height above the LEDs: the scanner's header names it after the robot, the robot's own. */
+#if defined(BOARD_ROBOT_SENSOR_HEIGHT_MM)
+#define FRAME_HOLD_SENSOR_HEIGHT_MM BOARD_ROBOT_SENSOR_HEIGHT_MM
+#elif defined(BOARD_SENSOR_HEIGHT_MM)
+#define FRAME_HOLD_SENSOR_HEIGHT_MM BOARD_SENSOR_HEIGHT_MM
+#endif
+#if !defined(BOARD_OPTICS_LED_INTENSITY_CD) || !defined(FRAME_HOLD_SENSOR_HEIGHT_MM) \
     || !defined(BOARD_OPTICS_DECISION_BAND)
-#error "scanner: the board must give optics led_intensity_cd, decision_band and robot sensor_height_mm"
+#error "the board must give optics led_intensity_cd, decision_band and robot sensor_height_mm"
 #endif
 
 #define FRAME_HOLD_MM_PER_M 1000.0
 /* Inverse-square law on the beam axis: E = I / d^2 (lx = cd / m^2). */
 #define FRAME_HOLD_MAX_ON_LUX                                                                     \
     (BOARD_OPTICS_LED_INTENSITY_CD * FRAME_HOLD_MM_PER_M * FRAME_HOLD_MM_PER_M                     \
-     / (BOARD_ROBOT_SENSOR_HEIGHT_MM * BOARD_ROBOT_SENSOR_HEIGHT_MM))
+     / (FRAME_HOLD_SENSOR_HEIGHT_MM * FRAME_HOLD_SENSOR_HEIGHT_MM))
 #define FRAME_HOLD_G_MAX LDR_G_AVG(FRAME_HOLD_MAX_ON_LUX)
 #define FRAME_HOLD_G_LO LDR_G_AVG(LDR_THRESHOLD_ON_LUX / BOARD_OPTICS_DECISION_BAND)
 #define FRAME_HOLD_G_HI LDR_G_AVG(LDR_THRESHOLD_ON_LUX * BOARD_OPTICS_DECISION_BAND)
@@ -47,8 +54,8 @@
 
 enum { FRAME_HOLD_MS = (int)FRAME_HOLD_RAW_MS + 1 }; /* rounded up */
 _Static_assert(FRAME_HOLD_MAX_ON_LUX > LDR_THRESHOLD_ON_LUX * BOARD_OPTICS_DECISION_BAND,
-               "scanner: even an LED right under an LDR stays within the decision band: nothing is detectable");
-_Static_assert(FRAME_HOLD_MS >= 1 && FRAME_HOLD_MS <= 1000, "scanner: frame hold outside 1..1000 ms");
+               "even an LED right under an LDR stays within the decision band: nothing is detectable");
+_Static_assert(FRAME_HOLD_MS >= 1 && FRAME_HOLD_MS <= 1000, "frame hold outside 1..1000 ms");
 
 #define FRAME_HOLD_US ((unsigned long)FRAME_HOLD_MS * 1000UL)
 
