@@ -170,30 +170,41 @@ static __attribute__((noinline)) bool clear_above(float x, float edge, float var
 }
 
 /* The rules' verdict on one LDR from its first and latest samples: -1 undecided, 0 dark, 1 lit.
- * r[]: rho^n / (1 - rho^n) at the two time constants, n periods between the samples. */
+ * r[]: rho^n / (1 - rho^n) at the two time constants, n periods between the samples.
+ *
+ * The answer is the threshold's side whenever the target is proven on one side of it (what the hold
+ * would answer: its settled level is the target); where it is not, the band allows either answer once
+ * the target is proven inside it and G no longer moves measurably (then the side of the predictions'
+ * mean, ~ the level). Proving only "above the lower edge" would be enough for the guarantee, and
+ * faster, but it answers "lit" for an LDR rising towards a target between the lower edge and the
+ * threshold, where the hold answers "dark": after a step of the room's light the check frames, which
+ * keep the hold, then disagree with the search about the same light (tests/faults/test_fault_runs.py,
+ * the ambient step: ERR NOFIX instead of a fix or ERR AMBIENT). */
 static __attribute__((noinline)) int8_t verdict(const decide_ldr_t *d, float s, float var, const float r[2])
 {
     float diff = s - d->first;
-    bool lit = true, dark = true;
+    bool above = true, below = true, in_band = true;
     float mid = 0.0f;
     for (uint8_t i = 0; i < 2u; i++) { /* the target lies between the two predictions, +- z sigma */
         float p = s + diff * r[i];
         float a = 1.0f + r[i];
         float v = var * a * a + d->first_var * r[i] * r[i];
-        lit = lit && clear_above(p, d->lo, v);
-        dark = dark && clear_above(d->hi, p, v);
+        above = above && clear_above(p, d->thr, v);
+        below = below && clear_above(d->thr, p, v);
+        in_band = in_band && clear_above(p, d->lo, v) && clear_above(d->hi, p, v);
         mid += 0.5f * p;
     }
-    if (lit && dark) /* inside the band: either is right, the threshold's side */
-        return mid >= d->thr;
-    if (lit || dark)
-        return lit;
-    /* tau-free: G moves monotonically towards the target */
+    if (above || below)
+        return above;
+    /* tau-free: G moves monotonically towards the target, so it lies beyond the latest sample */
     float slope_var = var + d->first_var;
-    if (clear_above(d->first, s, slope_var) && clear_above(d->hi, s, var)) /* falling, below the band */
+    bool falling = clear_above(d->first, s, slope_var), rising = clear_above(s, d->first, slope_var);
+    if (falling && clear_above(d->thr, s, var))
         return 0;
-    if (clear_above(s, d->first, slope_var) && clear_above(s, d->lo, var)) /* rising, above it */
+    if (rising && clear_above(s, d->thr, var))
         return 1;
+    if (in_band && !falling && !rising) /* settled inside the band: either is right, the threshold's side */
+        return mid >= d->thr;
     return -1;
 }
 

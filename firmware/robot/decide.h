@@ -10,9 +10,10 @@
  * so from the frame's first sample G_1 and its latest G_n, dt apart, the target lies between
  * P(rho) = G_n + (G_n - G_1) rho / (1 - rho), rho = exp(-dt / tau), at the two time constants, widened
  * by z sigma of P (each sample's sigma from its own count: the divider resolves G finely in the dark
- * and coarsely in bright light). Lit when that interval lies above the band's lower edge, dark when it
- * lies below the upper edge (both: the threshold's side). And tau-free: falling and below the upper edge
- * is dark, rising and above the lower edge is lit (G moves monotonically towards its target).
+ * and coarsely in bright light). Lit when that interval lies above the threshold, dark when below it,
+ * and either (the side of its middle) when it lies inside the band. And tau-free: falling and below the
+ * threshold is dark, rising and above it is lit (G moves monotonically towards its target). So the
+ * answer is the hold's wherever the target is clear of the threshold (decide.c, verdict).
  *
  * Samples: DECIDE_ROUNDS round-robin conversions per LDR (as many as fit in one refresh period on the
  * chip), each sample starting a whole number of refresh periods after the first, so each LDR is

@@ -27,8 +27,6 @@ _Static_assert(RADIO_ATTEMPTS >= 1 && RADIO_ATTEMPTS <= 255, "radio request_atte
 /* An attempt must leave time to listen after the longest possible transmission of its request. */
 _Static_assert(NRF24_TX_WORST_US < RADIO_REPLY_TIMEOUT_US,
                "radio reply_timeout_ms is shorter than one request's worst-case transmission (ARC, ARD)");
-/* The stopwatch must be read once per Timer1 period; nrf24_send is the longest stretch without. */
-_Static_assert(NRF24_TX_TIMEOUT_US < RADIO_TIME_WRAP_US, "nrf24_send may outlast one stopwatch period");
 
 radio_stats_t radio_stats;
 

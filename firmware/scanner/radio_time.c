@@ -9,6 +9,7 @@
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <avr/sleep.h>
+#include <util/atomic.h>
 
 _Static_assert((unsigned long)(F_CPU) % 1000000UL == 0, "radio_time: F_CPU must be a whole number of MHz");
 _Static_assert((RADIO_TIME_PRESCALER * 1000000UL) % (unsigned long)(F_CPU) == 0,
@@ -17,34 +18,45 @@ _Static_assert((RADIO_TIME_PRESCALER * 1000000UL) % (unsigned long)(F_CPU) == 0,
 #define RADIO_TIME_CS ((uint8_t)(_BV(CS11) | _BV(CS10))) /* §16.11.2 Table 16-5: clk/64 */
 _Static_assert(RADIO_TIME_PRESCALER == 64UL, "RADIO_TIME_CS selects clk/64");
 
+static volatile uint16_t periods; /* Timer1 overflows since radio_time_init */
+
+ISR(TIMER1_OVF_vect)
+{
+    periods++;
+}
+
 void radio_time_init(void)
 {
     TCCR1A = 0;             /* §16.11.1: normal port operation, WGM11:10 = 00 */
     TCCR1C = 0;
-    TIMSK1 = 0;             /* §16.11.8: no Timer1 interrupts */
+    TIFR1 = _BV(TOV1);      /* §16.11.9: cleared by writing one */
+    TIMSK1 = _BV(TOIE1);    /* §16.11.8: the overflow interrupt only */
     TCCR1B = RADIO_TIME_CS; /* WGM13:12 = 00 -> mode 0 normal (Table 16-4): counts 0..0xFFFF, wraps */
 }
 
-/* §16.3 Accessing 16-bit registers: reading TCNT1L latches TCNT1H into TEMP; avr-gcc reads the low
- * byte first. The only other user of TEMP would be an interrupt touching Timer1 registers, and there
- * is none, so no interrupt lock is needed. */
-static uint16_t counter(void)
+/* periods << 16 | TCNT1. §16.3: reading TCNT1L latches TCNT1H into TEMP (avr-gcc reads the low byte
+ * first); interrupts are off meanwhile, so no ISR uses TEMP in between, and an overflow that has
+ * happened but not been counted yet (TOV1 set) is counted here when the count read is after it. */
+static uint32_t counts(void)
 {
-    return TCNT1;
+    uint16_t high, low;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        low = TCNT1;
+        high = periods;
+        if ((TIFR1 & _BV(TOV1)) && low < 0x8000u)
+            high++;
+    }
+    return ((uint32_t)high << 16) | low;
 }
 
 void radio_stopwatch_start(radio_stopwatch_t *sw)
 {
-    sw->last = counter();
-    sw->counts = 0;
+    sw->start = counts();
 }
 
 uint32_t radio_stopwatch_us(radio_stopwatch_t *sw)
 {
-    uint16_t now = counter();
-    sw->counts += (uint16_t)(now - sw->last); /* modulo 2^16: one wrap at most between reads */
-    sw->last = now;
-    return sw->counts * RADIO_TIME_US_PER_COUNT;
+    return (counts() - sw->start) * RADIO_TIME_US_PER_COUNT;
 }
 
 void radio_time_doze(void)

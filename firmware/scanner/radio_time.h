@@ -3,9 +3,9 @@
  * Timer/Counter1 running free at F_CPU / RADIO_TIME_PRESCALER (ATmega328P datasheet, Atmel-8271, §16
  * "16-bit Timer/Counter1": normal mode, §16.9.1; clock select §16.11.2 Table 16-5).
  *
- * No interrupt: a stopwatch accumulates the 16-bit counter's advance each time it is read, so it is
- * exact as long as it is read at least once per counter period (RADIO_TIME_WRAP_US, 262 ms at 16 MHz);
- * the radio code reads it every few tens of µs while it waits. Timer1 belongs to this module.
+ * The overflow interrupt (TOV1, §16.11.8 TIMSK1.TOIE1) counts the counter's periods (RADIO_TIME_WRAP_US,
+ * 262 ms at 16 MHz), so a stopwatch is exact however seldom it is read (an exchange that waits for the
+ * robot's decision outlasts a period on rev-b). Timer1 belongs to this module.
  */
 #ifndef LEDLOC_SCANNER_RADIO_TIME_H
 #define LEDLOC_SCANNER_RADIO_TIME_H
@@ -19,14 +19,13 @@
 #define RADIO_TIME_WRAP_US (RADIO_TIME_COUNTS * RADIO_TIME_PRESCALER / ((unsigned long)(F_CPU) / 1000000UL))
 
 typedef struct {
-    uint16_t last;   /* TCNT1 at the previous read */
-    uint32_t counts; /* counts accumulated since start */
+    uint32_t start; /* the 32-bit count (periods << 16 | TCNT1) at start */
 } radio_stopwatch_t;
 
 /* Start Timer1 (idempotent). */
 void radio_time_init(void);
 void radio_stopwatch_start(radio_stopwatch_t *sw);
-/* µs since radio_stopwatch_start (read at least every RADIO_TIME_WRAP_US). */
+/* µs since radio_stopwatch_start (modulo 2^32 counts: 4.8 hours). */
 uint32_t radio_stopwatch_us(radio_stopwatch_t *sw);
 
 /* Sleep (idle) until the next interrupt when the display's tick runs (at most a phase period), else
