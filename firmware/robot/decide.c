@@ -174,8 +174,8 @@ static __attribute__((noinline)) bool clear_above(float x, float edge, float var
  *
  * The answer is the threshold's side whenever the target is proven on one side of it (what the hold
  * would answer: its settled level is the target); where it is not, the band allows either answer once
- * the target is proven inside it and G no longer moves measurably (then the side of the predictions'
- * mean, ~ the level). Proving only "above the lower edge" would be enough for the guarantee, and
+ * the target is proven inside it and the two predictions agree within the noise (then the side of
+ * their mean: the target is within the noise of the threshold, where the hold's answer is the noise's). Proving only "above the lower edge" would be enough for the guarantee, and
  * faster, but it answers "lit" for an LDR rising towards a target between the lower edge and the
  * threshold, where the hold answers "dark": after a step of the room's light the check frames, which
  * keep the hold, then disagree with the search about the same light (tests/faults/test_fault_runs.py,
@@ -184,27 +184,28 @@ static __attribute__((noinline)) int8_t verdict(const decide_ldr_t *d, float s, 
 {
     float diff = s - d->first;
     bool above = true, below = true, in_band = true;
-    float mid = 0.0f;
+    float p[2], v[2];
     for (uint8_t i = 0; i < 2u; i++) { /* the target lies between the two predictions, +- z sigma */
-        float p = s + diff * r[i];
+        p[i] = s + diff * r[i];
         float a = 1.0f + r[i];
-        float v = var * a * a + d->first_var * r[i] * r[i];
-        above = above && clear_above(p, d->thr, v);
-        below = below && clear_above(d->thr, p, v);
-        in_band = in_band && clear_above(p, d->lo, v) && clear_above(d->hi, p, v);
-        mid += 0.5f * p;
+        v[i] = var * a * a + d->first_var * r[i] * r[i];
+        above = above && clear_above(p[i], d->thr, v[i]);
+        below = below && clear_above(d->thr, p[i], v[i]);
+        in_band = in_band && clear_above(p[i], d->lo, v[i]) && clear_above(d->hi, p[i], v[i]);
     }
     if (above || below)
         return above;
     /* tau-free: G moves monotonically towards the target, so it lies beyond the latest sample */
     float slope_var = var + d->first_var;
-    bool falling = clear_above(d->first, s, slope_var), rising = clear_above(s, d->first, slope_var);
-    if (falling && clear_above(d->thr, s, var))
+    if (clear_above(d->first, s, slope_var) && clear_above(d->thr, s, var)) /* falling, below */
         return 0;
-    if (rising && clear_above(s, d->thr, var))
+    if (clear_above(s, d->first, slope_var) && clear_above(s, d->thr, var)) /* rising, above */
         return 1;
-    if (in_band && !falling && !rising) /* settled inside the band: either is right, the threshold's side */
-        return mid >= d->thr;
+    /* inside the band, the two predictions within the noise of each other (the time constant no
+     * longer matters): as near the threshold as the noise lets the hold's answer be: its side */
+    float spread = p[1] - p[0];
+    if (in_band && spread * spread <= DECIDE_Z2 * v[0])
+        return p[0] + p[1] >= 2.0f * d->thr;
     return -1;
 }
 
