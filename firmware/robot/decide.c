@@ -141,6 +141,7 @@ _Static_assert(DECIDE_LO_REL < 1.0 && DECIDE_HI_REL > 1.0,
 /* rho = exp(-T / tau) over one refresh period, at the two ends of the time-constant range. */
 #define DECIDE_TAU_FAST_MS (BOARD_LDR_TAU_RISE_MS < BOARD_LDR_TAU_DECAY_MS ? BOARD_LDR_TAU_RISE_MS : BOARD_LDR_TAU_DECAY_MS)
 #define DECIDE_TAU_SLOW_MS (BOARD_LDR_TAU_RISE_MS < BOARD_LDR_TAU_DECAY_MS ? BOARD_LDR_TAU_DECAY_MS : BOARD_LDR_TAU_RISE_MS)
+#define DECIDE_RISE_IS_FAST (BOARD_LDR_TAU_RISE_MS < BOARD_LDR_TAU_DECAY_MS)
 #define DECIDE_RHO(tau_ms) ((float)__builtin_exp(-(double)LDR_REFRESH_US / 1000.0 / (tau_ms)))
 #define DECIDE_Z2 (DECIDE_Z * DECIDE_Z)
 #define DECIDE_Q12 4096.0f
@@ -174,8 +175,9 @@ static __attribute__((noinline)) bool clear_above(float x, float edge, float var
  *
  * The answer is the threshold's side whenever the target is proven on one side of it (what the hold
  * would answer: its settled level is the target); where it is not, the band allows either answer once
- * the target is proven inside it and the two predictions agree within the noise (then the side of
- * their mean: the target is within the noise of the threshold, where the hold's answer is the noise's). Proving only "above the lower edge" would be enough for the guarantee, and
+ * the target is proven inside it and the two predictions agree within a sample's noise (then the side
+ * of the prediction with the time constant of the way G moves: the target is within the noise of the
+ * threshold, where the hold's answer is the noise's). Proving only "above the lower edge" would be enough for the guarantee, and
  * faster, but it answers "lit" for an LDR rising towards a target between the lower edge and the
  * threshold, where the hold answers "dark": after a step of the room's light the check frames, which
  * keep the hold, then disagree with the search about the same light (tests/faults/test_fault_runs.py,
@@ -183,7 +185,7 @@ static __attribute__((noinline)) bool clear_above(float x, float edge, float var
 static __attribute__((noinline)) int8_t verdict(const decide_ldr_t *d, float s, float var, const float r[2])
 {
     float diff = s - d->first;
-    bool above = true, below = true, in_band = true;
+    bool above = true, below = true;
     float p[2], v[2];
     for (uint8_t i = 0; i < 2u; i++) { /* the target lies between the two predictions, +- z sigma */
         p[i] = s + diff * r[i];
@@ -191,7 +193,6 @@ static __attribute__((noinline)) int8_t verdict(const decide_ldr_t *d, float s, 
         v[i] = var * a * a + d->first_var * r[i] * r[i];
         above = above && clear_above(p[i], d->thr, v[i]);
         below = below && clear_above(d->thr, p[i], v[i]);
-        in_band = in_band && clear_above(p[i], d->lo, v[i]) && clear_above(d->hi, p[i], v[i]);
     }
     if (above || below)
         return above;
@@ -201,12 +202,17 @@ static __attribute__((noinline)) int8_t verdict(const decide_ldr_t *d, float s, 
         return 0;
     if (clear_above(s, d->first, slope_var) && clear_above(s, d->thr, var)) /* rising, above */
         return 1;
-    /* inside the band, the two predictions within the noise of each other (the time constant no
-     * longer matters): as near the threshold as the noise lets the hold's answer be: its side */
+    /* inside the band, the two predictions within one sample's noise of each other (the time constant
+     * no longer matters): as near the threshold as the noise lets the hold's answer be: its side */
     float spread = p[1] - p[0];
-    if (in_band && spread * spread <= DECIDE_Z2 * v[0])
-        return p[0] + p[1] >= 2.0f * d->thr;
-    return -1;
+    if (spread * spread > DECIDE_Z2 * var)
+        return -1;
+    for (uint8_t i = 0; i < 2u; i++)
+        if (!clear_above(p[i], d->lo, v[i]) || !clear_above(d->hi, p[i], v[i]))
+            return -1; /* not proven inside the band */
+    /* the side of the prediction with the lag's own time constant for the way G moves (exact under
+     * light that stays the same in every phase, as the hold's settled level would be reached) */
+    return p[(diff > 0.0f) == DECIDE_RISE_IS_FAST ? 0 : 1] >= d->thr;
 }
 
 /* x^n by squaring (n <= the hold's periods: a few multiplications). */

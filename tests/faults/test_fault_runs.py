@@ -115,8 +115,8 @@ def test_an_ambient_step_mid_scan_recovers_or_reports(board: Board, firmware: di
                                                       data: st.DataObject) -> None:
     """The room's light steps up or down during a scan of a calibrated robot: LOC re-calibrates when
     the check frames see the dark floor lit and fixes again (recovered: a fix within the bound, inside the
-    budget of its re-calibrations), or reports the change (ERR AMBIENT); never a position outside the
-    bound."""
+    budget of its re-calibrations), or reports the change (ERR AMBIENT), or, in a room darker than at
+    calibration, too few LDRs for a fix; never a position outside the bound."""
     pose = data.draw(poses(board), label="pose")
     before = data.draw(st.sampled_from((0.0, 5.0, 15.0)), label="ambient before")
     after = data.draw(st.floats(0.0, 20.0), label="ambient after")
@@ -125,8 +125,13 @@ def test_an_ambient_step_mid_scan_recovers_or_reports(board: Board, firmware: di
     plan = FaultPlan(seed, (AmbientStep(at_ms=at_ms, lux=after),))
     note(f"plan {plan.describe()}")
     fix, took, _ = fix_under(board, plan, pose, ambient_lux=before, calibrated=True, images=firmware)
+    # A room darker than at calibration raises the LDRs' thresholds and shows nothing in the dark check
+    # frame: they may see the floor short of the threshold and are left out (weak, check.h); near the
+    # floor's edge too few may be left for a fix (the held firmware ends the same, e.g. rev-b at (2.5,
+    # 2.5, 21) from 15 lx to 0).
+    errors = (AMBIENT_REPORT, "too-few-sensors") if after < before else (AMBIENT_REPORT,)
     assert_never_wrong(board, plan, pose, fix, Environment(after, board.robot.sensor_height_mm, 0.0),
-                       errors=(AMBIENT_REPORT,))
+                       errors=errors)
     hold_s = Reference.of(board).design.frame_hold_s()
     assert took <= recovery_budget_s(board, "gray", hold_s, max(fix.recal, 1)), (
         f"{took:.2f} s for {fix.recal} re-calibrations, plan {plan.describe()}")

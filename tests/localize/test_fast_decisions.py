@@ -61,4 +61,5 @@ def test_frames_that_change_nothing_are_decided_in_a_fraction_of_the_hold(rig, b
     assert fix.status == "too-few-sensors", fix.terminal  # nothing seen: no fix
     times = decision_times_s(bench, since)
     assert len(times) == len(fix.frames) > 0
-    assert max(times) <= hold_s / 4, f"decisions {[round(t * 1000) for t in times]} ms, hold {hold_s * 1000:.0f} ms"
+    assert max(times) <= hold_s / 4, (
+        f"decisions {[round(t * 1000) for t in times]} ms, hold {hold_s * 1000:.0f} ms")

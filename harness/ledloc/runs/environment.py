@@ -31,7 +31,9 @@ def nominal_environment(board: Board) -> Environment:
 # The ranges drawn. Ambient light up to a dim room's (the LDRs face the floor, shaded by the robot);
 # heights from half the design (brighter on axis: the LDRs darken longest; the narrow beam shrinks
 # the sensing range, rev-a 0.46 pitch) to twice it (the range grows past one pitch, where Gray
-# decoding reports ambiguous LDRs instead of positions); noise up to 8 ADC counts (~4.9 mV each).
+# decoding reports ambiguous LDRs instead of positions); noise up to the board's noise_max_mv, the
+# largest the robot is specified for (its fast decisions take their margins from it, robot/decide.h:
+# at 34 mV on rev-b, 1.7 times it, a sure-dark LDR was reported lit within a fix; a noisier sensor
+# is the ldr-noise fault's matter).
 AMBIENT_MAX_LUX = 20.0
 HEIGHT_RANGE = (0.5, 2.0)  # times the board's sensor_height_mm
-NOISE_MAX_MV = 40.0

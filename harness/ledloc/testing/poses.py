@@ -20,7 +20,6 @@ from ledloc.reference.geometry import Pose, Scene
 from ledloc.runs.environment import (
     AMBIENT_MAX_LUX,
     HEIGHT_RANGE,
-    NOISE_MAX_MV,
     Environment,
     nominal_environment,
 )
@@ -70,5 +69,5 @@ def environments(board: Board) -> st.SearchStrategy[Environment]:
     h = nominal.height_mm
     ambient = st.just(nominal.ambient_lux) | st.floats(0.0, AMBIENT_MAX_LUX)
     height = st.just(h) | st.floats(HEIGHT_RANGE[0] * h, HEIGHT_RANGE[1] * h)
-    noise = st.just(0.0) | st.floats(0.0, NOISE_MAX_MV)
+    noise = st.just(0.0) | st.floats(0.0, board.ldr.noise_max_mv)
     return st.builds(Environment, ambient, height, noise)
