@@ -144,7 +144,6 @@ _Static_assert(DECIDE_LO_REL < 1.0 && DECIDE_HI_REL > 1.0,
 #define DECIDE_RISE_IS_FAST (BOARD_LDR_TAU_RISE_MS < BOARD_LDR_TAU_DECAY_MS)
 #define DECIDE_RHO(tau_ms) ((float)__builtin_exp(-(double)LDR_REFRESH_US / 1000.0 / (tau_ms)))
 #define DECIDE_Z2 (DECIDE_Z * DECIDE_Z)
-#define DECIDE_Q12 4096.0f
 
 /* ---------------------------------------------------------------- one LDR */
 
@@ -153,11 +152,16 @@ typedef struct {
     float first, first_var; /* the frame's first sample and its variance */
 } decide_ldr_t;
 
-/* s = R_fixed G of a level, and its variance: (DECIDE_SIGMA_PER_S1SQ (s + 1)^2)^2. */
+/* s + 1 = 1024 / shade (ldr_model.h), s = R_fixed G. */
+static __attribute__((noinline)) float s_plus_one(float shade)
+{
+    return LDR_ADC_FULL_SCALE / (shade >= 1.0f ? shade : 1.0f);
+}
+
+/* s of a level, and its variance: (DECIDE_SIGMA_PER_S1SQ (s + 1)^2)^2. */
 static __attribute__((noinline)) float s_of(uint16_t level, float *var)
 {
-    uint16_t shade = ldr_shade(level);
-    float x = LDR_ADC_FULL_SCALE / (float)(shade ? shade : 1u); /* s + 1 */
+    float x = s_plus_one((float)ldr_shade(level));
     float sigma = DECIDE_SIGMA_PER_S1SQ * x * x;
     *var = sigma * sigma;
     return x - 1.0f;
@@ -227,7 +231,7 @@ static float power(float x, uint16_t n)
     return y;
 }
 
-static float r_of(float rho, uint16_t n)
+static __attribute__((noinline)) float r_of(float rho, uint16_t n)
 {
     float q = power(rho, n);
     return q / (1.0f - q);
@@ -238,17 +242,18 @@ static float r_of(float rho, uint16_t n)
 uint8_t decide_frame(uint16_t raw[LDR_COUNT])
 {
     decide_ldr_t ldr[LDR_COUNT];
-    float step = (float)ldr_step() / DECIDE_Q12;
     uint8_t pending = 0, lit = 0;
     for (uint8_t k = 0; k < LDR_COUNT; k++) {
-        uint16_t dark = ldr_dark(k);
-        if (dark == RADIO_RAW_INVALID)
+        uint16_t dark = ldr_dark(k), lit_at = ldr_lit_at(k);
+        if (dark == RADIO_RAW_INVALID || lit_at == 0)
             continue; /* never lit (ldr_lit_bits) */
-        float unused;
-        float s_dark = s_of(dark, &unused);
-        ldr[k].lo = s_dark + step * (float)DECIDE_LO_REL;
-        ldr[k].thr = s_dark + step;
-        ldr[k].hi = s_dark + step * (float)DECIDE_HI_REL;
+        /* the threshold ldr_lit_bits decides by (between the shades lit_at and lit_at + 1), and the
+         * band's edges about it: the same calibration, the same step */
+        float s_dark = s_plus_one((float)ldr_shade(dark)) - 1.0f;
+        float thr = s_plus_one((float)lit_at + 0.5f) - 1.0f;
+        ldr[k].lo = s_dark + (thr - s_dark) * (float)DECIDE_LO_REL;
+        ldr[k].thr = thr;
+        ldr[k].hi = s_dark + (thr - s_dark) * (float)DECIDE_HI_REL;
         pending |= (uint8_t)(1u << k);
     }
 

@@ -145,3 +145,8 @@ uint16_t ldr_dark(uint8_t k)
 {
     return k < LDR_COUNT ? dark[k] : 0;
 }
+
+uint16_t ldr_lit_at(uint8_t k)
+{
+    return k < LDR_COUNT ? lit_at[k] : 0;
+}

@@ -59,5 +59,6 @@ void ldr_calibrate(uint16_t step);
 uint8_t ldr_cal_state(void);          /* RADIO_CAL_* */
 uint16_t ldr_step(void);              /* the lit step, Q12 of 1 / R_fixed */
 uint16_t ldr_dark(uint8_t k);         /* dark reference of LDR k */
+uint16_t ldr_lit_at(uint8_t k);       /* the largest shade LDR k is lit at (ldr_lit_bits; 0: never) */
 
 #endif
