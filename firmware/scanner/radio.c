@@ -199,7 +199,8 @@ static radio_outcome_t exchange(radio_request_t *request, uint8_t reply_type, ra
             if (rx == NRF24_RX_EMPTY) {
                 watchdog_kick(); /* waiting for the reply (scanner/main.c: the watchdog) */
                 if (request->type == RADIO_MSG_DECIDE_REQUEST)
-                    radio_time_doze(); /* a decision takes tens of ms: poll each display tick */
+                    for (uint8_t tick = 0; tick < 4u; tick++)
+                        radio_time_doze(); /* a decision takes tens of ms: poll every few display ticks */
                 else
                     _delay_us(RADIO_RX_POLL_US);
                 continue;
