@@ -44,7 +44,8 @@ void ldr_init(void);
 
 /* Sample every LDR: the mean of LDR_SAMPLE_ROUNDS round-robin conversions each, which spans at least
  * one refresh period of the floor (the LED multiplexing ripple averages out). raw[k] is 0..1023 or
- * RADIO_RAW_INVALID. Turns the ADC on and off again (it must be off in sleep, §10.10.1). */
+ * RADIO_RAW_INVALID. Turns the ADC on and off again (§10.10.1: an enabled ADC draws current in every
+ * sleep mode; the robot's power-down finds it off, and adc_read idles only while it converts). */
 void ldr_sample(uint16_t raw[LDR_COUNT]);
 
 /* The mean of `rounds` (1..16) round-robin conversions per LDR, as ldr_sample. */
