@@ -7,7 +7,6 @@
  */
 #include "decide.h"
 
-#include "adc.h"
 #include "board.h"
 #include "frame_hold.h"
 #include "ldr_model.h"

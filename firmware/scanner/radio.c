@@ -126,6 +126,10 @@ static radio_result_t decode_reply(radio_slot_t *slot, uint8_t len, uint16_t fir
  * a reply timeout, robot/ldr.c), so it listens the hold and a reply timeout longer. */
 #define RADIO_DECIDE_LISTEN_US (FRAME_HOLD_US + RADIO_REPLY_TIMEOUT_US + RADIO_REPLY_TIMEOUT_US)
 
+/* ... and polls for it every few display ticks (rev-a: a phase is 250 us, so every 1 ms), idle between:
+ * a decision takes tens of ms, a poll every tick would only keep the CPU awake. */
+#define RADIO_DECIDE_POLL_TICKS 4u
+
 static uint32_t listen_us(uint8_t type)
 {
     return type == RADIO_MSG_DECIDE_REQUEST ? RADIO_DECIDE_LISTEN_US : RADIO_REPLY_TIMEOUT_US;
@@ -199,8 +203,8 @@ static radio_outcome_t exchange(radio_request_t *request, uint8_t reply_type, ra
             if (rx == NRF24_RX_EMPTY) {
                 watchdog_kick(); /* waiting for the reply (scanner/main.c: the watchdog) */
                 if (request->type == RADIO_MSG_DECIDE_REQUEST)
-                    for (uint8_t tick = 0; tick < 4u; tick++)
-                        radio_time_doze(); /* a decision takes tens of ms: poll every few display ticks */
+                    for (uint8_t tick = 0; tick < RADIO_DECIDE_POLL_TICKS; tick++)
+                        radio_time_doze();
                 else
                     _delay_us(RADIO_RX_POLL_US);
                 continue;
